@@ -29,7 +29,8 @@ def register(sub, common, fig_opts) -> dict:
     p.add_argument("--verify-points", type=verify_points, default=None, metavar="N",
                    help="points per design variable of the dense verification grid; 0 = no grid verification "
                         "(default: the problem file's solver.verify_points, 31 if it sets none)")
-    p.add_argument("--no-verify", action="store_true", help="skip the dense grid-search verification (same as --verify-points 0)")
+    p.add_argument("--no-verify", action="store_true", help="skip the dense grid-search verification (same as --verify-points 0; "
+                                                             "the time-integration check of the optimum always runs)")
     return {"optimize": cmd_optimize}
 
 
@@ -124,12 +125,17 @@ def cmd_optimize(args) -> int:
         print(json.dumps(data, indent=2, default=float))
     else:
         print(table_md(data))
-        if ver is not None:
-            best = "none feasible" if ver["grid_best"] is None else f"{ver['grid_best']:.6g}"
-            print(f"grid check: optimum {ver['optimum']:.6g} vs best of {ver['points']} grid designs {best} "
+        if ver is not None and ver["grid_best"] is None:
+            print(f"grid check: none of the {ver['points']} grid designs is feasible; grid/NLP wall time "
+                  f"{ver['time_ratio_grid_over_nlp']:.2f}")
+        elif ver is not None:
+            print(f"grid check: optimum {ver['optimum']:.6g} vs best of {ver['points']} grid designs {ver['grid_best']:.6g} "
                   f"({'within 1 %' if ver['within_1_percent'] else 'NOT within 1 %'}); grid/NLP wall time "
                   f"{ver['time_ratio_grid_over_nlp']:.2f}")
         print(f"report: {out.resolve()}")
+    if data["verified"] is False:
+        print(f"geardyn optimize: error: {data['time_integration_check']['status']}", file=sys.stderr)
+        return 5
     if ver is not None and not ver["within_1_percent"]:
         print("geardyn optimize: error: the optimum is more than 1 % worse than the dense grid's best", file=sys.stderr)
         return 4
@@ -144,6 +150,16 @@ def table_md(data: dict) -> str:
             ("shear stress", "MPa", "shear_stress_MPa"), ("bending stress", "MPa", "bending_stress_MPa"),
             ("frequency margin", "1", "frequency_margin"), ("max dynamic factor", "1", "dynamic_factor_max")]
     L = [f"## {data['problem']} ({data['type']}), model {data['model']}, shaft {data['shaft']}", "",
+         f"mesh loads W: {', '.join(f'{m} {v:.6g} N' for m, v in data['mesh_loads']['W_N'].items())} "
+         f"(load definition '{data['mesh_loads']['definition']}': {data['mesh_loads']['meaning']})", ""]
+    hb = data.get("harmonic_balance")
+    if hb:
+        est = hb["estimate_at_optimum"] or {}
+        L += [f"harmonic balance: order H = {hb['order']} (adaptive: "
+              + ", ".join(f"H {h['order']}: {h['error_estimate']:.2e}" for h in hb["adaptive_history"])
+              + f"; tolerance {hb['tolerance']:g}); a posteriori error estimate at the optimum "
+              f"{est.get('error_estimate', float('nan')):.2e} (force / mesh load, from order {est.get('reference_order')})", ""]
+    L += [
          f"objective: optimum {data['objective']:.6g}" + (f", nominal {data['objective_nominal']:.6g}" if data["objective_nominal"] is not None else ""),
          f"Ipopt: best of {len(data['starts'])} starts = start {data['best_start']}, "
          f"{sum(s['iterations'] for s in data['starts'])} iterations in total, {data['wall_time_s']:.2f} s; "
@@ -164,4 +180,33 @@ def table_md(data: dict) -> str:
         for c in (d or {}).get("contact_loss", []):
             L.append(f"\n**CONTACT LOSS** ({lab} design) on mesh {c['mesh']} at {c['speed_rad_s']:g} rad/s: min dynamic mesh "
                      f"force {c['min_N']:.0f} N <= 0; the teeth separate and the linear model is invalid there.")
+    L += _verification_md(data)
     return "\n".join(L) + "\n"
+
+
+def _verification_md(data: dict) -> list[str]:
+    v = data.get("time_integration_check")
+    if not v:
+        return []
+    L = ["", f"### Independent check of the optimum: {v['status']}", "",
+         "| constraint | measured | error estimate | limit | method | satisfied |", "|---|---|---|---|---|---|"]
+    for k, c in v["constraints"].items():
+        where = f" ({c['mesh']} at {c['speed_rad_s']:g} rad/s)" if "speed_rad_s" in c else ""
+        L.append(f"| {k}{where} | {c['value']:.6g} {c['unit']} | {c['error']:.2g} | {c['limit']:.6g} | {c['method']} | "
+                 f"{'yes' if c['satisfied'] else '**NO**'} |")
+    if "objective" in v:
+        L.append(f"\nobjective by {v['objective_method']}: {v['objective']:.6g}"
+                 + (f" (NLP's harmonic balance differs by {100 * v['objective_relative_difference_to_nlp']:+.3f} %)"
+                    if "objective_relative_difference_to_nlp" in v else ""))
+    ti = v.get("time_integration")
+    if ti:
+        L += ["", "| speed (rad/s) | mesh | K_v | min force (N) | RMS (N) | wind-up (rad) | contact loss |", "|---|---|---|---|---|---|---|"]
+        for r in ti["speeds"]:
+            for m, q in r["meshes"].items():
+                L.append(f"| {r['speed_rad_s']:g} | {m} | {q['dynamic_factor']:.6f} | {q['min']:.1f} | {q['rms']:.1f} | "
+                         f"{r['wind_up_rad']:.7f} | {'**yes**' if q['contact_loss'] else 'no'} |")
+        L.append(f"\n({ti['method']}; {ti['wall_time_s']:.2f} s)")
+    for a in data.get("failed_attempts") or []:
+        L.append(f"\nrejected optimum {a['design']} (objective {a['objective']:.6g}, H = {a['harmonic_order']}): "
+                 f"violated {', '.join(a['violated'])} under time integration; {a.get('action', '')}")
+    return L

@@ -39,6 +39,17 @@ res = solve_problem(prob, gm, progress=print)
 print(f"objective {res.objective:.6f} (nominal {res.objective_nominal:.6f}); KKT stationarity {res.kkt}")
 assert all(s.success for s in res.starts if s is res.starts[res.best_start])
 assert res.objective <= res.objective_nominal"""),
+md("""## 1b. The optimum checked by an independent method
+
+The NLP evaluates the periodic steady state by harmonic balance, at an order chosen by an a posteriori error
+estimate. The reported optimum is then re-evaluated by the RK4 monodromy steady state of the generated `xdot`
+(no harmonic truncation) with the same mean load; a design that failed this check would be re-solved."""),
+code("""hb = res.hb_estimate
+print(f"harmonic order {res.model.hb_order}, a posteriori estimate {hb['error_estimate']:.1e} (from order {hb['reference_order']})")
+v = res.verification
+print(v["status"])
+print(f"objective by time integration {v['objective']:.6f}, by the NLP {res.objective:.6f}")
+assert v["verified"] and abs(v["objective"] - res.objective) <= 1e-3 * res.objective"""),
 md("## 2. The nominal design against the optimum"),
 code("""j = result_json(res)
 nom, opt = j["nominal"], j["optimal"]

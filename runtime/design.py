@@ -48,7 +48,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .dynamics import contact_loss
+from .dynamics import LoadBasis, contact_loss
 from .errors import ModelError, Problem, SolverError
 from .limits import check_budget, check_size
 from .names import name_problem
@@ -97,11 +97,15 @@ class DesignProblem:
     solver: dict
     source: str
     raw: dict = field(repr=False, default_factory=dict)
+    load_definition: LoadBasis = LoadBasis.MEAN  # what the mesh loads W mean (dynamics.LoadBasis)
 
 
 _SOLVER_DEFAULTS = {  # numerical settings, not physical values (documented in docs/design.md)
     "hb_order": 4, "prescreen_points": 9, "starts": 3, "verify_points": 31, "time_samples": 4096,
     "peak_slots": 12, "exchange_rounds": 6, "max_iter": 300, "tol": 1e-8,
+    "hb_tol": 2e-4,  # a posteriori HB error estimate accepted (force / mesh load: dynamic-factor units)
+    "hb_order_max": 12,  # the adaptive harmonic order stops here (not verified beyond: status says so)
+    "verify_attempts": 4,  # re-solves with tightened limits / more harmonics after a failed time-integration check
 }
 
 
@@ -244,6 +248,14 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
     if T_in is not None and T_in <= 0:
         v.add("load.input_torque", ld["input_torque"], "must be positive", "give the torque the motor delivers, > 0 N*m")
         T_in = None
+    for k in sorted(set(ld) - {"input_torque", "definition"}):
+        v.add(f"load.{k}", ld[k], "unknown load setting", "use input_torque and optionally definition = \"mean\" or \"static\"")
+    load_def = LoadBasis.MEAN
+    if "definition" in ld:
+        try:
+            load_def = LoadBasis.parse(ld["definition"], "load.definition")
+        except ModelError as exc:
+            v.problems += exc.problems
     mat = {}
     mt = data.get("material", {})
     if mt:
@@ -432,6 +444,8 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
     for k, val in st.items():
         if k not in _SOLVER_DEFAULTS:
             v.add(f"solver.{k}", val, "unknown solver setting", f"use: {', '.join(_SOLVER_DEFAULTS)}")
+        elif k == "verify_attempts" and isinstance(val, int) and not isinstance(val, bool) and val == 0:
+            solver[k] = 0  # check the optimum, but do not re-solve a failing one
         elif isinstance(val, bool) or not isinstance(val, type(_SOLVER_DEFAULTS[k])) or val <= 0:
             v.add(f"solver.{k}", val, f"must be a positive {type(_SOLVER_DEFAULTS[k]).__name__}", f"e.g. {_SOLVER_DEFAULTS[k]}")
         elif k == "verify_points" and val < 2:
@@ -439,18 +453,24 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
                   f"e.g. {_SOLVER_DEFAULTS[k]}")
         else:
             solver[k] = val
+    if isinstance(solver["hb_tol"], float) and not math.isfinite(solver["hb_tol"]):
+        v.add("solver.hb_tol", solver["hb_tol"], "must be a finite positive number", f"e.g. {_SOLVER_DEFAULTS['hb_tol']}")
+    if solver["hb_order_max"] < solver["hb_order"]:
+        v.add("solver.hb_order_max", solver["hb_order_max"], f"is below the starting order hb_order = {solver['hb_order']}",
+              "give hb_order_max >= hb_order")
     if not v.problems:
         v.problems += solver_budget_problems(solver, train, ptype, len(variables), len(speeds))
     if v.problems:
         raise ModelError(v.problems, source)
     return DesignProblem(name, ptype, model, shaft, kind, variables, fixed, T_in, speeds, srange, harmonics, measure,
-                         weights, tau, sig, min_wall, fm, dfm, dfo, mat, solver, source, data)
+                         weights, tau, sig, min_wall, fm, dfm, dfo, mat, solver, source, data, load_def)
 
 
 # resource bounds of the solver settings (runtime.limits); costs measured on the 2-core development
 # machine under load (quiet_shaft, one start, hb_order 2..8: 7 s .. 302 s, 0.13 .. 0.59 GB)
 SOLVER_RANGES = {"hb_order": (1, 10**6), "prescreen_points": (2, 1001), "starts": (1, 100), "verify_points": (2, 100_001),
-                 "time_samples": (16, 2**20), "peak_slots": (1, 1000), "exchange_rounds": (1, 100), "max_iter": (1, 100_000)}
+                 "time_samples": (16, 2**20), "peak_slots": (1, 1000), "exchange_rounds": (1, 100), "max_iter": (1, 100_000),
+                 "hb_order_max": (1, 64), "verify_attempts": (0, 20)}
 HB_SECONDS_COEFF = 2.7e-4  # building and solving the harmonic-balance NLP: about this * U^1.5 s (U unknowns)
 HB_BYTES_PER_UNKNOWN = 80e3  # peak memory per harmonic-balance unknown
 GRID_SECONDS_PER_UNKNOWN = 2e-5  # one grid design: a sparse harmonic-balance solve, about this * U s
@@ -494,6 +514,12 @@ def solver_budget_problems(solver: dict, train, ptype, nz: int, n_speeds: int) -
                          f"a harmonic-balance NLP of up to {U} unknowns ({n_speeds} speed(s))",
                          memory_bytes=U * HB_BYTES_PER_UNKNOWN, seconds=HB_SECONDS_COEFF * U**1.5,
                          fix="lower hb_order (4 resolves the built-in trains) or use fewer speeds", source="problem")
+            Umax = hb_unknowns(train, solver["hb_order_max"], n_speeds)
+            check_budget("solver.hb_order_max", solver["hb_order_max"],
+                         f"the adaptive harmonic order may reach a harmonic-balance NLP of up to {Umax} unknowns",
+                         memory_bytes=Umax * HB_BYTES_PER_UNKNOWN,
+                         fix=f"lower hb_order_max (default {_SOLVER_DEFAULTS['hb_order_max']}) or use fewer speeds",
+                         source="problem")
         for key in ("prescreen_points", "verify_points"):
             n = solver[key]
             check_budget(f"solver.{key}", n, f"a grid of {n}^{nz} = {float(n) ** nz:.4g} designs",
@@ -623,6 +649,7 @@ class SpeedData:
     F0e: list  # per mesh: m -> complex scalar
     F0u: list
     SF: list  # non-negative force harmonics
+    maps: dict = field(default_factory=dict)  # the constant linear maps of the HB equations (HarmonicBalance._maps)
 
 
 class HarmonicBalance:
@@ -692,6 +719,131 @@ class HarmonicBalance:
         self.W_ref = 1000.0
         self.xs = self.W_ref / np.abs(np.diag(K0))
         self.nx = [n * (2 * len(sd.S) - 1) for sd in self.data]
+        for sd in self.data:
+            sd.maps = self._maps(sd)
+
+    def _maps(self, sd) -> dict:
+        """The design-independent parts of the HB equations at one speed, as sparse matrices on the
+        physical unknowns x = [Re X_0; Re X_m; Im X_m; ...] (m in S):
+
+        * ``A_K``: the coupling by the harmonics of K(t) - K_mean (X_{m-d} with X_{-k} = conj X_k);
+        * ``b_e``, ``b_u``: the forcing, P_m = Pe_m + u Pu_m;
+        * ``G[j]``, ``g_e[j]``, ``g_u[j]``: mesh j's force harmonics [F_0, Re F_m, Im F_m, ...] (m in SF)
+          = G x + g_e + u g_u (the q and qdot parts of the linearised mesh-force map);
+        * ``xs``: the per-unknown scale (the NLP's unknowns are x / xs).
+
+        The design-dependent block diagonal K_mean - (m w0)^2 M + i m w0 C is added by
+        :meth:`residual` (symbolic) and :meth:`system` (numeric).
+        """
+        from scipy.sparse import csc_matrix
+
+        n = self.n
+        off, k = {}, 0
+        for m in sd.S:
+            off[m] = k
+            k += n if m == 0 else 2 * n
+        nx = k
+        I, J, V = [], [], []
+
+        def block(r0, c0, B):
+            ii, jj = np.nonzero(B)
+            I.append(r0 + ii); J.append(c0 + jj); V.append(B[ii, jj])
+
+        for m in sd.S:
+            rr, ri = off[m], off[m] + n  # rows of Re and (m > 0) Im of harmonic m
+            for d, Kc in sd.Kd.items():
+                kk = m - d
+                if abs(kk) not in off:
+                    continue
+                sg = 1.0 if kk >= 0 else -1.0  # X_{-k} = conj X_k
+                cr, ci = off[abs(kk)], off[abs(kk)] + n
+                block(rr, cr, Kc.real)
+                if kk != 0:
+                    block(rr, ci, -sg * Kc.imag)
+                if m != 0:
+                    block(ri, cr, Kc.imag)
+                    if kk != 0:
+                        block(ri, ci, sg * Kc.real)
+        cat = lambda L: np.concatenate(L) if L else np.zeros(0)
+        A_K = csc_matrix((cat(V), (cat(I).astype(int), cat(J).astype(int))), shape=(nx, nx))
+        b_e, b_u = np.zeros(nx), np.zeros(nx)
+        for m in sd.S:
+            for b, P in ((b_e, sd.Pe), (b_u, sd.Pu)):
+                v = P.get(m, np.zeros(n)) + 0j
+                b[off[m]:off[m] + n] = v.real
+                if m != 0:
+                    b[off[m] + n:off[m] + 2 * n] = v.imag
+        offF, k = {}, 0
+        for m in sd.SF:
+            offF[m] = k
+            k += 1 if m == 0 else 2
+        nF = k
+        G, g_e, g_u = [], [], []
+        for j in range(len(self.mesh_rows)):
+            I, J, V = [], [], []
+
+            def row(r, c0, vec):
+                nzi = np.nonzero(vec)[0]
+                I.append(np.full(nzi.size, r)); J.append(c0 + nzi); V.append(vec[nzi])
+
+            ge, gu = np.zeros(nF), np.zeros(nF)
+            for m in sd.SF:
+                rr, ri = offF[m], offF[m] + 1
+                for d, c in sd.Fq[j].items():
+                    kk = m - d
+                    if abs(kk) not in off:
+                        continue
+                    sg, cr, ci = (1.0 if kk >= 0 else -1.0), off[abs(kk)], off[abs(kk)] + n
+                    row(rr, cr, c.real)
+                    if kk != 0:
+                        row(rr, ci, -sg * c.imag)
+                    if m != 0:
+                        row(ri, cr, c.imag)
+                        if kk != 0:
+                            row(ri, ci, sg * c.real)
+                for d, c in sd.Fqd[j].items():  # qdot harmonic = i (m - d) w0 X_{m-d}
+                    kk = m - d
+                    if abs(kk) not in off or kk == 0:
+                        continue
+                    sg, cr, ci, wk = (1.0 if kk >= 0 else -1.0), off[abs(kk)], off[abs(kk)] + n, kk * sd.w0
+                    row(rr, cr, -wk * c.imag)
+                    row(rr, ci, -wk * sg * c.real)
+                    if m != 0:
+                        row(ri, cr, wk * c.real)
+                        row(ri, ci, -wk * sg * c.imag)
+                for g, F0 in ((ge, sd.F0e[j]), (gu, sd.F0u[j])):
+                    v = complex(F0.get(m, 0.0))
+                    g[rr] = v.real
+                    if m != 0:
+                        g[ri] = v.imag
+            G.append(csc_matrix((cat(V), (cat(I).astype(int), cat(J).astype(int))), shape=(nF, nx)))
+            g_e.append(ge); g_u.append(gu)
+        xs = np.concatenate([self.xs if m == 0 else np.r_[self.xs, self.xs] for m in sd.S])
+        return {"A_K": A_K, "b_e": b_e, "b_u": b_u, "G": G, "g_e": g_e, "g_u": g_u, "xs": xs, "nF": nF}
+
+    def system(self, i, p):
+        """Numeric HB equations at speed i for a numeric parameter vector: A X = b_e + u b_u (scaled X, scipy CSC).
+
+        The same equations as :meth:`residual` (a test checks A against its CasADi Jacobian).
+        """
+        from scipy.sparse import block_diag, diags
+
+        sd, mp = self.data[i], self.data[i].maps
+        F = self.gm.functions
+        K0, M, C = (np.array(F[k](p)) for k in ("K_mean", "M", "C"))
+        blocks = []
+        for m in sd.S:
+            wm = m * sd.w0
+            Zr = K0 - wm**2 * M
+            blocks.append(Zr if m == 0 else np.block([[Zr, -wm * C], [wm * C, Zr]]))
+        A = ((block_diag(blocks, format="csc") + mp["A_K"]) @ diags(mp["xs"])) / self.W_ref
+        return A.tocsc(), mp["b_e"] / self.W_ref, mp["b_u"] / self.W_ref
+
+    def forces_numeric(self, i, X, u):
+        """Numeric force harmonics per mesh (the same map as :meth:`force_harmonics`)."""
+        mp = self.data[i].maps
+        x = mp["xs"] * np.asarray(X)
+        return [G @ x + ge + u * gu for G, ge, gu in zip(mp["G"], mp["g_e"], mp["g_u"])]
 
     def _check_design_independence(self):
         gm, sp = self.gm, self.space
@@ -741,71 +893,59 @@ class HarmonicBalance:
                 out[m] = (X[k:k + n] * xs, X[k + n:k + 2 * n] * xs); k += 2 * n
         return out
 
-    @staticmethod
-    def _get(Xd, k, n):
-        if k >= 0:
-            return Xd.get(k)
-        v = Xd.get(-k)
-        return None if v is None else (v[0], -v[1])
+    def design_change(self, p):
+        """(dK, dM, dC): K_mean, M, C at p minus the same at the nominal design, sparsified (SX or numeric p).
+
+        Only the few entries that the shaft design changes are structurally nonzero."""
+        F = self.gm.functions
+        return tuple(ca.sparsify(F[k](p) - ca.DM(F[k](self.space.p_base))) for k in ("K_mean", "M", "C"))
 
     def residual(self, i, X, p, u):
-        """Scaled HB residual at speed i (SX)."""
+        """Scaled HB residual at speed i (SX p, SX or MX X): the numeric system at the nominal design
+        (:meth:`system`) plus the design-dependent change of its block diagonal (:meth:`design_change`).
+        Keeping only the changed entries symbolic keeps the NLP's expression graph small at high orders."""
+        return self.residual_from_change(i, X, self.design_change(p), u)
+
+    def residual_from_change(self, i, X, change, u):
+        """:meth:`residual` with (dK, dM, dC) given (symbolic of the design variables, SX or MX)."""
         sd, n = self.data[i], self.n
-        F = self.gm.functions
-        K0, M, C = F["K_mean"](p), F["M"](p), F["C"](p)
-        Xd = self._unpack(sd, X)
-        res = []
+        mp = sd.maps
+        if "A0" not in mp:
+            mp["A0"] = _dm(self.system(i, self.space.p_base)[0])
+        dK, dM, dC = change
+        r = ca.mtimes(mp["A0"], X) - ca.DM(mp["b_e"] / self.W_ref) - u * ca.DM(mp["b_u"] / self.W_ref)
+        if dK.nnz() + dM.nnz() + dC.nnz() == 0:
+            return r
+        x = X * ca.DM(mp["xs"])
+        res, k = [], 0
         for m in sd.S:
             wm = m * sd.w0
-            Zr = K0 - wm**2 * M
-            xr, xi = Xd[m]
-            re = ca.mtimes(Zr, xr) - wm * ca.mtimes(C, xi)
-            im = ca.mtimes(Zr, xi) + wm * ca.mtimes(C, xr)
-            for d, Kc in sd.Kd.items():
-                y = self._get(Xd, m - d, n)
-                if y is None:
-                    continue
-                re += ca.mtimes(ca.DM(Kc.real), y[0]) - ca.mtimes(ca.DM(Kc.imag), y[1])
-                im += ca.mtimes(ca.DM(Kc.real), y[1]) + ca.mtimes(ca.DM(Kc.imag), y[0])
-            pe = sd.Pe.get(m, np.zeros(n)) + 0j
-            pu = sd.Pu.get(m, np.zeros(n)) + 0j
-            re -= ca.DM(pe.real) + u * ca.DM(pu.real)
-            im -= ca.DM(pe.imag) + u * ca.DM(pu.imag)
-            res.append(re / self.W_ref)
-            if m != 0:
-                res.append(im / self.W_ref)
-        return ca.vertcat(*res)
+            dZ = dK - wm**2 * dM
+            xr = x[k:k + n]
+            if m == 0:
+                res.append(ca.mtimes(dZ, xr)); k += n
+            else:
+                xi = x[k + n:k + 2 * n]
+                res += [ca.mtimes(dZ, xr) - wm * ca.mtimes(dC, xi), ca.mtimes(dZ, xi) + wm * ca.mtimes(dC, xr)]
+                k += 2 * n
+        return r + ca.vertcat(*res) / self.W_ref
+
+    def time_row(self, i) -> ca.Function:
+        """t -> the row e(t) with F(t) = e(t) . [F_0, Re F_m, Im F_m, ...] (a CasADi function, for SX or MX t)."""
+        sd = self.data[i]
+        if "time_row" not in sd.maps:
+            t = ca.SX.sym("t")
+            row = []
+            for m in sd.SF:
+                row += [ca.SX(1.0)] if m == 0 else [2 * ca.cos(m * sd.w0 * t), -2 * ca.sin(m * sd.w0 * t)]
+            sd.maps["time_row"] = ca.Function(f"time_row_{i}", [t], [ca.vertcat(*row)])
+        return sd.maps["time_row"]
 
     def force_harmonics(self, i, X, u):
         """Per mesh: vector [F_0, Re F_m, Im F_m (m>0 in SF)] (N), linear in X and u."""
-        sd, n = self.data[i], self.n
-        Xd = self._unpack(sd, X)
-        out = []
-        for j in range(len(self.mesh_rows)):
-            comps = []
-            for m in sd.SF:
-                re, im = 0, 0
-                for d, c in sd.Fq[j].items():
-                    y = self._get(Xd, m - d, n)
-                    if y is not None:
-                        re += ca.dot(ca.DM(c.real), y[0]) - ca.dot(ca.DM(c.imag), y[1])
-                        im += ca.dot(ca.DM(c.real), y[1]) + ca.dot(ca.DM(c.imag), y[0])
-                for d, c in sd.Fqd[j].items():
-                    y = self._get(Xd, m - d, n)
-                    if y is not None:  # qd harmonic = i (m-d) w0 X
-                        wk = (m - d) * sd.w0
-                        yr, yi = -wk * y[1], wk * y[0]
-                        re += ca.dot(ca.DM(c.real), yr) - ca.dot(ca.DM(c.imag), yi)
-                        im += ca.dot(ca.DM(c.real), yi) + ca.dot(ca.DM(c.imag), yr)
-                fe = complex(sd.F0e[j].get(m, 0.0))
-                fu = complex(sd.F0u[j].get(m, 0.0))
-                re += fe.real + u * fu.real
-                im += fe.imag + u * fu.imag
-                comps.append(re)
-                if m != 0:
-                    comps.append(im)
-            out.append(ca.vertcat(*comps))
-        return out
+        mp = self.data[i].maps
+        x = X * ca.DM(mp["xs"])
+        return [ca.mtimes(_dm(G), x) + ca.DM(ge) + u * ca.DM(gu) for G, ge, gu in zip(mp["G"], mp["g_e"], mp["g_u"])]
 
     def time_matrix(self, i, ts):
         """E (len(ts), nF) with F(t) = E @ [F_0, Re F_m, Im F_m ...]."""
@@ -840,6 +980,39 @@ class HarmonicBalance:
         return q, qd
 
 
+def refine_extremum(v, omegas, period, t0, sign):
+    """Newton on dF/dt = 0 from a time sample t0, for F(t) = v0 + 2 sum_k (a_k cos(w_k t) - b_k sin(w_k t)),
+    v = [v0, a_1, b_1, a_2, b_2, ...], w_k = `omegas` (rad/s): the peak (sign +1) or minimum (-1) near t0.
+
+    Returns (t, F(t)); never worse than the sample itself.
+    """
+    ms = np.asarray(omegas, float)
+    a, b = v[1::2], v[2::2]
+    F = lambda t: v[0] + 2 * np.sum(a * np.cos(ms * t) - b * np.sin(ms * t))
+    t, f0 = float(t0), F(t0)
+    h = (ms.max() if ms.size else 1.0)
+    for _ in range(8):
+        d1 = 2 * np.sum(-a * ms * np.sin(ms * t) - b * ms * np.cos(ms * t))
+        d2 = 2 * np.sum(-a * ms**2 * np.cos(ms * t) + b * ms**2 * np.sin(ms * t))
+        if sign * d2 >= 0:
+            break
+        step = float(np.clip(-d1 / d2, -1.0 / h, 1.0 / h))
+        t += step
+        if abs(step) < 1e-15 * max(period, 1.0):
+            break
+    ft = F(t)
+    if sign * ft < sign * f0:
+        return float(t0), float(f0)
+    return float(t % period), float(ft)
+
+
+def _dm(A):
+    """scipy sparse matrix -> casadi DM with the same sparsity."""
+    A = A.tocsc()
+    A.sort_indices()
+    return ca.DM(ca.Sparsity(A.shape[0], A.shape[1], A.indptr.tolist(), A.indices.tolist()), A.data)
+
+
 def _combos(k, H):
     if k == 0:
         return [()]
@@ -850,8 +1023,20 @@ def _combos(k, H):
 # the design model: all symbolic and numeric evaluators of one problem
 # ==========================================================================
 class DesignModel:
-    def __init__(self, gm, prob: DesignProblem):
+    """All symbolic and numeric evaluators of one problem.
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    prob : DesignProblem
+    hb_order : int, optional
+        Harmonic-balance order H (default: the problem's ``solver.hb_order``, the
+        start of the adaptive choice in :func:`solve_problem`).
+    """
+
+    def __init__(self, gm, prob: DesignProblem, hb_order: int | None = None):
         self.gm, self.prob = gm, prob
+        self.hb_order = int(hb_order or prob.solver["hb_order"])
         self.space = sp = DesignSpace(gm, prob)
         self.loads = static_loads(gm, prob.input_torque)
         self.mesh_names = [e[0] for e in gm.elements if e[1] == "mesh"]
@@ -860,7 +1045,9 @@ class DesignModel:
         self.F_bend = float(max(self.W))  # cantilever tip load: the larger transmitted mesh load
         self.needs_hb = prob.type in ("quiet_shaft", "lightest_shaft")
         self.needs_eig = prob.type == "frequency_placement" or prob.frequency_margin_min is not None
-        self.hb = HarmonicBalance(gm, sp, prob.speeds, prob.solver["hb_order"]) if self.needs_hb else None
+        self.hb = HarmonicBalance(gm, sp, prob.speeds, self.hb_order) if self.needs_hb else None
+        # tightening of the dynamic limits per (speed, mesh) after a failed time-integration check (1 = none)
+        self.limit_scale = np.ones((len(prob.speeds), len(self.W))) if self.needs_hb else None
         # symbolic design
         self.zeta = ca.SX.sym("zeta", sp.nz)
         z = ca.DM(sp.lb) + ca.DM(sp.ub - sp.lb) * self.zeta
@@ -908,17 +1095,13 @@ class DesignModel:
     def _numeric_functions(self):
         z = self.zeta
         self.f_geom = ca.Function("geom", [z], [self.mass_sym, self.tau_sym, self.sig_sym])
+        d, db, _ = self.space.geometry(self.p_sym)
+        self.f_wall = ca.Function("wall", [z], [d - db])
+        if self.needs_hb:
+            self.f_u = ca.Function("u_static", [z], [self.u_sym])
+            self.f_change = ca.Function("design_change", [z], list(self.hb.design_change(self.p_sym)))
         F = self.gm.functions
         self.f_KM = ca.Function("KM", [z], [F["K_mean"](self.p_sym), F["M"](self.p_sym)])
-        if self.needs_hb:
-            self.f_hb = []
-            for i in range(len(self.hb.data)):
-                X = ca.SX.sym("X", self.hb.nx[i])
-                r = self.hb.residual(i, X, self.p_sym, self.u_sym)
-                A = ca.jacobian(r, X)
-                b = -ca.substitute(r, X, ca.DM.zeros(self.hb.nx[i]))
-                Fh = self.hb.force_harmonics(i, X, self.u_sym)
-                self.f_hb.append((ca.Function("hbA", [z], [A, b, self.u_sym]), ca.Function("hbF", [z, X], Fh)))
 
     def eval_geometry(self, zeta):
         m, t, s = self.f_geom(zeta)
@@ -941,16 +1124,51 @@ class DesignModel:
         f = self.eval_frequencies(zeta_batch)[:, self.eig_modes]
         return self.margins_from_freqs(f).reshape(f.shape[0], -1).min(axis=1)
 
-    def solve_hb_numeric(self, zeta):
-        """Periodic steady state at each speed: list of (X scaled, u, force-harmonic vectors per mesh)."""
-        out = []
-        from scipy.sparse.linalg import spsolve
+    @property
+    def mean_load(self) -> bool:
+        """True: the wind-up is solved per speed so that the periodic mean input-mesh force is W (LoadBasis.MEAN)."""
+        return self.prob.load_definition is LoadBasis.MEAN
 
-        for fA, fF in self.f_hb:
-            A, b, u = fA(zeta)
-            X = spsolve(A.sparse().tocsc(), b.full().ravel())
-            out.append((X, float(u), [np.array(v).ravel() for v in fF(zeta, X)]))
+    def p_of_zeta(self, zeta) -> np.ndarray:
+        return self.space.p_of(self.space.z_of(np.asarray(zeta, float)))
+
+    def static_wind_up(self, zeta) -> float:
+        """The mean-stiffness (static-definition) wind-up u(p) = W_in / a(p) of a design (rad)."""
+        a, _ = self.hb.wind_up(self.p_of_zeta(zeta))
+        return float(self.W[self.hb.input_mesh]) / a
+
+    def solve_hb_numeric(self, zeta):
+        """Periodic steady state at each speed: list of (X scaled, u, force-harmonic vectors per mesh).
+
+        One sparse LU per speed (``HarmonicBalance.system``).  Mean load (default): the response
+        is affine in the wind-up u, so the solutions at the mean-stiffness wind-up u_s and at
+        u = 0 combine to the u whose periodic mean input-mesh force (harmonic 0) is exactly W_in.
+        """
+        from scipy.sparse.linalg import splu
+
+        p = self.p_of_zeta(zeta)
+        u_s = self.static_wind_up(zeta)
+        j = self.hb.input_mesh
+        out = []
+        for i in range(len(self.hb.data)):
+            A, b_e, b_u = self.hb.system(i, p)
+            lu = splu(A)
+            X = lu.solve(b_e + u_s * b_u)
+            F = self.hb.forces_numeric(i, X, u_s)
+            u = u_s
+            if self.mean_load:
+                X_e = lu.solve(b_e)
+                F_e = self.hb.forces_numeric(i, X_e, 0.0)
+                c = (self.W[j] - F_e[j][0]) / (F[j][0] - F_e[j][0])
+                X = X_e + c * (X - X_e)
+                F = [fe + c * (f - fe) for f, fe in zip(F, F_e)]
+                u = c * u_s
+            out.append((X, u, F))
         return out
+
+    def wind_ups(self, zeta) -> list[float]:
+        """The input wind-up (rad) at each operating speed: per speed for the mean load, else the static one."""
+        return [u for _, u, _ in self.solve_hb_numeric(zeta)]
 
     def response_metrics(self, zeta, hb=None):
         """Per speed and mesh: rms fluctuation, peak, min, dynamic factor (peak / static load), mean."""
@@ -969,27 +1187,9 @@ class DesignModel:
         return rows
 
     def _refine_extremum(self, i, v, t0, sign):
-        """Newton on dF/dt = 0 from the best time sample: the continuous-time peak (sign +1) or minimum (-1)."""
+        """The continuous-time peak (sign +1) or minimum (-1) of force harmonics v near the time sample t0."""
         sd = self.hb.data[i]
-        ms = np.array([m for m in sd.SF if m != 0], float) * sd.w0
-        a, b = v[1::2], v[2::2]  # F = F0 + 2 sum (a cos(w t) - b sin(w t))
-        F = lambda t: v[0] + 2 * np.sum(a * np.cos(ms * t) - b * np.sin(ms * t))
-        t, f0 = float(t0), F(t0)
-        h = (ms.max() if ms.size else 1.0)
-        for _ in range(8):
-            d1 = 2 * np.sum(-a * ms * np.sin(ms * t) - b * ms * np.cos(ms * t))
-            d2 = 2 * np.sum(-a * ms**2 * np.cos(ms * t) + b * ms**2 * np.sin(ms * t))
-            if sign * d2 >= 0:
-                break
-            step = -d1 / d2
-            step = float(np.clip(step, -1.0 / h, 1.0 / h))
-            t += step
-            if abs(step) < 1e-15 * max(sd.Tc, 1.0):
-                break
-        ft = F(t)
-        if sign * ft < sign * f0:  # never worse than the sample
-            return float(t0), float(f0)
-        return float(t % sd.Tc), float(ft)
+        return refine_extremum(v, np.array([m for m in sd.SF if m != 0], float) * sd.w0, sd.Tc, t0, sign)
 
     # ---- the objective value of a design (the same as the NLP's) ------
     def objective_value(self, zeta, metrics=None):
@@ -1038,6 +1238,61 @@ class DesignModel:
         obj = self.objective_value(zeta, mt) if self.prob.type != "quiet_shaft" else self._quiet_value(mt)
         cons = self.constraint_values(zeta, mt)
         return obj, cons, mt
+
+
+# ==========================================================================
+# the harmonic order: an a posteriori error estimate
+# ==========================================================================
+def estimated_quantities(prob: DesignProblem) -> tuple[str, ...]:
+    """The response quantities the problem's objective and constraints use (what the HB error estimate watches)."""
+    if prob.type == "lightest_shaft":
+        return ("peak",)
+    return ("rms",) if prob.measure == "rms" else ("peak", "min")
+
+
+def hb_error_estimate(dm: DesignModel, zetas, reference: DesignModel | None = None) -> dict:
+    """A posteriori error of the harmonic balance at order H: twice the largest change, from order H
+    to H + 2, of the response quantities the problem uses (:func:`estimated_quantities`: the peak for
+    the dynamic limits, the RMS or the peak and minimum for the quiet shaft), divided by the mesh load
+    (dynamic-factor units), over the given designs, speeds and meshes.
+
+    The factor 2 makes it a bound when going to H + 2 at least halves the error (spectral
+    convergence; tests check it against time integration).  Returns {"order", "reference_order",
+    "error_estimate", "worst": (design index, speed, mesh, quantity)}.
+    """
+    ref = reference or DesignModel(dm.gm, dm.prob, dm.hb_order + 2)
+    eta, worst = 0.0, None
+    for k, z in enumerate(np.atleast_2d(zetas)):
+        for i, (ra, rb) in enumerate(zip(dm.response_metrics(z), ref.response_metrics(z))):
+            for j, W in enumerate(dm.W):
+                for key in estimated_quantities(dm.prob):
+                    e = abs(ra[j][key] - rb[j][key]) / W
+                    if e > eta:
+                        eta, worst = e, (k, float(dm.prob.speeds[i]), dm.mesh_names[j], key)
+    return {"order": dm.hb_order, "reference_order": ref.hb_order, "error_estimate": 2.0 * eta, "worst": worst,
+            "quantities": list(estimated_quantities(dm.prob))}
+
+
+def adapt_hb_order(dm: DesignModel, zetas, progress=None) -> tuple[DesignModel, list[dict]]:
+    """The smallest order H >= dm's whose error estimate at `zetas` is <= solver.hb_tol (steps of 2,
+    up to solver.hb_order_max).  Returns the design model at that order and the estimates tried."""
+    say = progress or (lambda msg: None)
+    tol, hmax = dm.prob.solver["hb_tol"], dm.prob.solver["hb_order_max"]
+    hist = []
+    while True:
+        nxt = DesignModel(dm.gm, dm.prob, dm.hb_order + 2)
+        nxt.limit_scale = dm.limit_scale.copy()
+        est = hb_error_estimate(dm, zetas, nxt)
+        est["accepted"] = est["error_estimate"] <= tol
+        hist.append(est)
+        say(f"harmonic order {dm.hb_order}: error estimate {est['error_estimate']:.2e} (vs order {nxt.hb_order}; "
+            f"tolerance {tol:g})" + ("" if est["accepted"] else " - raising the order"))
+        if est["accepted"]:
+            return dm, hist
+        if nxt.hb_order + 2 > hmax:
+            est["note"] = f"order {nxt.hb_order} is the largest allowed (solver.hb_order_max = {hmax}); its estimate is not available"
+            return nxt, hist
+        dm = nxt
 
 
 # ==========================================================================
@@ -1129,26 +1384,30 @@ def build_nlp(dm: DesignModel, ipopt_options: dict | None = None) -> NLP:
         g.append(expr); lbg.extend(np.broadcast_to(lo, (int(expr.numel()),))); ubg.extend(np.broadcast_to(hi, (int(expr.numel()),)))
         labels.extend([label] * int(expr.numel()))
 
+    # MX graph: the large linear parts of the harmonic balance stay single sparse-matrix nodes (their
+    # Jacobian is the matrix itself); the small nonlinear pieces are SX functions of the design variables
+    SYM = ca.MX
     nz = dm.space.nz
-    addx("zeta", dm.zeta, [0.0] * nz, [1.0] * nz)
+    zeta = SYM.sym("zeta", nz)
+    addx("zeta", zeta, [0.0] * nz, [1.0] * nz)
+    mass, tau, sig = dm.f_geom(zeta)
     # stresses (scaled by the allowables)
-    addg(dm.tau_sym / prob.shear_stress_max, -np.inf, 1.0, "shear_stress_max")
-    addg(dm.sig_sym / prob.bending_stress_max, -np.inf, 1.0, "bending_stress_max")
+    addg(tau / prob.shear_stress_max, -np.inf, 1.0, "shear_stress_max")
+    addg(sig / prob.bending_stress_max, -np.inf, 1.0, "bending_stress_max")
     if prob.min_wall is not None and any(v.name == "bore" for v in dm.space.vars):
-        d, db, _ = dm.space.geometry(dm.p_sym)
-        addg((d - db - 2 * prob.min_wall) / prob.min_wall, 0.0, np.inf, "min_wall_thickness")
+        addg((dm.f_wall(zeta) - 2 * prob.min_wall) / prob.min_wall, 0.0, np.inf, "min_wall_thickness")
     f = 0
     # eigenpairs
     if dm.needs_eig:
         n = dm.gm.n
         nmod = len(dm.eig_modes)
-        lam = ca.SX.sym("lam", nmod)
-        phi = ca.SX.sym("phi", n, nmod)
+        lam = SYM.sym("lam", nmod)
+        phi = SYM.sym("phi", n, nmod)
         addx("lam", lam, [1e-4] * nmod, [np.inf] * nmod)
         addx("phi", ca.vec(phi), [-np.inf] * (n * nmod), [np.inf] * (n * nmod))
-        side = ca.SX.sym("side", nmod, len(dm.bands))
+        side = SYM.sym("side", nmod, len(dm.bands))
         addp("side", ca.vec(side))
-        Kz, Mz = dm.gm.functions["K_mean"](dm.p_sym), dm.gm.functions["M"](dm.p_sym)
+        Kz, Mz = dm.f_KM(zeta)
         S = ca.DM(np.diag(dm.Sq))
         Ks, Ms = S @ Kz @ S, S @ Mz @ S
         freqs = []
@@ -1168,7 +1427,7 @@ def build_nlp(dm: DesignModel, ipopt_options: dict | None = None) -> NLP:
                 margins.append(s * (freqs[k] / edge - 1))
         margins = ca.vertcat(*margins)
         if prob.type == "frequency_placement":
-            tvar = ca.SX.sym("t_margin")
+            tvar = SYM.sym("t_margin")
             addx("t_margin", tvar, [-1.0], [10.0])
             addg(margins - tvar, 0.0, np.inf, "frequency_margin")
             f = -tvar
@@ -1179,34 +1438,35 @@ def build_nlp(dm: DesignModel, ipopt_options: dict | None = None) -> NLP:
         hb = dm.hb
         Fh_all = []
         for i, sd in enumerate(hb.data):
-            X = ca.SX.sym(f"X{i}", hb.nx[i])
+            X = SYM.sym(f"X{i}", hb.nx[i])
             addx(f"X{i}", X, [-np.inf] * hb.nx[i], [np.inf] * hb.nx[i])
-            addg(hb.residual(i, X, dm.p_sym, dm.u_sym), 0.0, 0.0, f"periodic_steady_state_{sd.w:g}")
-            # lifted force harmonics (scaled by the static load): keeps the Lagrangian Hessian sparse
+            ui = dm.f_u(zeta)
+            if dm.mean_load:  # the wind-up at this speed, as a multiple of the mean-stiffness one
+                v = SYM.sym(f"windup_{i}")
+                addx(f"windup_{i}", v, [0.2], [5.0])
+                ui = ui * v
+            addg(hb.residual_from_change(i, X, dm.f_change(zeta), ui), 0.0, 0.0, f"periodic_steady_state_{sd.w:g}")
+            # lifted force harmonics (scaled by the mesh load): keeps the Lagrangian Hessian sparse
             Fl = []
-            for j, Fe in enumerate(hb.force_harmonics(i, X, dm.u_sym)):
-                Fs = ca.SX.sym(f"F{i}_{j}", int(Fe.numel()))
+            for j, Fe in enumerate(hb.force_harmonics(i, X, ui)):
+                Fs = SYM.sym(f"F{i}_{j}", int(Fe.numel()))
                 addx(f"F{i}_{j}", Fs, [-np.inf] * int(Fe.numel()), [np.inf] * int(Fe.numel()))
                 addg(Fs - Fe / dm.W[j], 0.0, 0.0, f"force_harmonics_{sd.w:g}")
+                if dm.mean_load and j == hb.input_mesh:
+                    assert sd.SF[0] == 0  # the first lifted entry is the mean (harmonic 0)
+                    addg(Fs[0] - 1.0, 0.0, 0.0, f"mean_load_{sd.w:g}")
                 Fl.append(Fs * dm.W[j])
             Fh_all.append(Fl)
         nm = len(dm.mesh_names)
         slots = prob.solver["peak_slots"]
         need_peaks = prob.type == "lightest_shaft" or prob.measure == "peak_to_peak"
         if need_peaks:
-            tp = ca.SX.sym("t_peak", len(hb.data) * nm * slots)
-            tm = ca.SX.sym("t_min", len(hb.data) * nm * slots)
+            tp = SYM.sym("t_peak", len(hb.data) * nm * slots)
+            tm = SYM.sym("t_min", len(hb.data) * nm * slots)
             addp("t_peak", tp); addp("t_min", tm)
 
         def F_at(i, j, tsym):
-            sd = hb.data[i]
-            row = []
-            for m in sd.SF:
-                if m == 0:
-                    row.append(1)
-                else:
-                    row += [2 * ca.cos(m * sd.w0 * tsym), -2 * ca.sin(m * sd.w0 * tsym)]
-            return ca.dot(ca.vertcat(*row), Fh_all[i][j])
+            return ca.dot(hb.time_row(i)(tsym), Fh_all[i][j])
 
         if prob.type == "quiet_shaft":
             tot = 0
@@ -1219,7 +1479,7 @@ def build_nlp(dm: DesignModel, ipopt_options: dict | None = None) -> NLP:
                     if prob.measure == "rms":
                         tot += w * ca.sqrt(ca.dot(wts, Fh_all[i][j] ** 2)) / dm.W[j]
                     else:
-                        fmax = ca.SX.sym(f"Fmax_{i}_{j}"); fmin = ca.SX.sym(f"Fmin_{i}_{j}")
+                        fmax = SYM.sym(f"Fmax_{i}_{j}"); fmin = SYM.sym(f"Fmin_{i}_{j}")
                         addx(f"Fmax_{i}_{j}", fmax, [-np.inf], [np.inf]); addx(f"Fmin_{i}_{j}", fmin, [-np.inf], [np.inf])
                         for k in range(slots):
                             kk = (i * nm + j) * slots + k
@@ -1228,20 +1488,23 @@ def build_nlp(dm: DesignModel, ipopt_options: dict | None = None) -> NLP:
                         tot += w * (fmax - fmin) / dm.W[j]
             f = tot / len(hb.data)
         else:  # lightest shaft
-            f = dm.mass_sym / dm.mass_nominal
+            f = mass / dm.mass_nominal
+            # the limits times a per-(speed, mesh) scale <= 1: tightened after a failed time-integration check
+            lim_s = SYM.sym("limit_scale", len(hb.data) * nm)
+            addp("limit_scale", lim_s)
             for i in range(len(hb.data)):
                 for j, m in enumerate(dm.mesh_names):
                     for k in range(slots):
                         kk = (i * nm + j) * slots + k
                         Fk = F_at(i, j, tp[kk])
                         if prob.dynamic_factor_max is not None:
-                            addg(Fk / dm.W[j], -np.inf, prob.dynamic_factor_max, "dynamic_factor_max")
+                            addg(Fk / dm.W[j] - prob.dynamic_factor_max * lim_s[i * nm + j], -np.inf, 0.0, "dynamic_factor_max")
                         if prob.dynamic_force_max is not None:
-                            addg(Fk / prob.dynamic_force_max, -np.inf, 1.0, "dynamic_force_max")
+                            addg(Fk / prob.dynamic_force_max - lim_s[i * nm + j], -np.inf, 0.0, "dynamic_force_max")
     if prob.type == "lightest_shaft" and not dm.needs_hb:
-        f = dm.mass_sym / dm.mass_nominal
+        f = mass / dm.mass_nominal
     x = ca.vertcat(*xs)
-    p = ca.vertcat(*ps) if ps else ca.SX(0, 1)
+    p = ca.vertcat(*ps) if ps else SYM(0, 1)
     nlp = NLP(x, p, f, ca.vertcat(*g), np.array(lbx, float), np.array(ubx, float), np.array(lbg, float), np.array(ubg, float),
               labels, layout, p_layout)
     opts = {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0,
@@ -1412,6 +1675,10 @@ class DesignResult:
     wall_time_s: float
     prescreen: dict
     nlp: NLP = field(repr=False, default=None)
+    hb_history: list = field(default_factory=list)  # adaptive harmonic order: the estimates tried
+    hb_estimate: dict | None = None  # a posteriori HB error estimate at this optimum
+    verification: dict | None = None  # the independent check of this optimum (design_verify)
+    attempts: list = field(default_factory=list)  # earlier optima that failed the check, and what was changed
 
     @property
     def p_design(self) -> np.ndarray:
@@ -1450,8 +1717,13 @@ def _initial_x(dm: DesignModel, nlp: NLP, zeta):
     mt = None
     if dm.needs_hb:
         hbs = dm.solve_hb_numeric(zeta)
+        u_s = dm.static_wind_up(zeta) if dm.mean_load else None
+        if "limit_scale" in nlp.p_layout:
+            pv[nlp.p_layout["limit_scale"]] = dm.limit_scale.ravel()
         for i, (X, u, Fh) in enumerate(hbs):
             x0[nlp.layout[f"X{i}"]] = X
+            if dm.mean_load:
+                x0[nlp.layout[f"windup_{i}"]] = u / u_s
             for j, v in enumerate(Fh):
                 x0[nlp.layout[f"F{i}_{j}"]] = v / dm.W[j]
         mt = dm.response_metrics(zeta, hbs)
@@ -1512,9 +1784,10 @@ def run_start(dm: DesignModel, nlp: NLP, zeta0, warm=None) -> tuple[StartResult,
     lx = lg = None
     if warm is not None:  # warm start: primal and dual values of an earlier solve
         x0, lx, lg = warm["x"], warm["lam_x"], warm["lam_g"]
-        pv = warm.get("p", pv)
+        pv = np.array(warm.get("p", pv), float).copy()
+        if "limit_scale" in nlp.p_layout:  # possibly tightened since
+            pv[nlp.p_layout["limit_scale"]] = dm.limit_scale.ravel()
     iters, rounds, path, hist = 0, 0, [], {"obj": [], "inf_pr": [], "inf_du": []}
-    ipopt_warm = {}
     need_exchange = "t_peak" in nlp.p_layout
     use_warm = warm is not None
     while True:
@@ -1538,9 +1811,9 @@ def run_start(dm: DesignModel, nlp: NLP, zeta0, warm=None) -> tuple[StartResult,
                 if dm.prob.type == "lightest_shaft":
                     lim = []
                     if dm.prob.dynamic_factor_max is not None:
-                        lim.append(dm.prob.dynamic_factor_max * dm.W[j])
+                        lim.append(dm.prob.dynamic_factor_max * dm.W[j] * dm.limit_scale[i, j])
                     if dm.prob.dynamic_force_max is not None:
-                        lim.append(dm.prob.dynamic_force_max)
+                        lim.append(dm.prob.dynamic_force_max * dm.limit_scale[i, j])
                     worst = max(worst, (r[j]["peak"] - min(lim)) / min(lim))
                 else:
                     worst = max(worst, (r[j]["peak"] - x[nlp.layout[f"Fmax_{i}_{j}"]][0]) / dm.W[j],
@@ -1601,8 +1874,36 @@ def kkt_check(nlp: NLP, x, lam_x, lam_g, pv) -> dict:
 
 
 def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResult | None = None, ipopt_options=None,
-                  dm: DesignModel | None = None) -> DesignResult:
-    """Prescreen, multistart Ipopt, pick the best converged start; raise SolverError if none converged."""
+                  dm: DesignModel | None = None, verify: bool = True, start_zetas=None,
+                  prescreen: dict | None = None, adapt_order: bool = True) -> DesignResult:
+    """Prescreen, multistart Ipopt, best converged start, adaptive harmonic order, verification.
+
+    The multistart runs at the starting order (``solver.hb_order``).  At the best optimum the a
+    posteriori error estimate (:func:`hb_error_estimate`) decides the order: while it exceeds
+    ``solver.hb_tol`` the order is raised (:func:`adapt_hb_order`) and the problem re-solved from
+    that optimum, until the estimate at the new optimum is within the tolerance (or the order
+    reaches ``solver.hb_order_max``).
+
+    Parameters
+    ----------
+    verify : bool
+        Verify the optimum with an evaluator independent of the NLP's (time integration of the
+        generated xdot, ``design_verify.verify_and_resolve``): re-solve with more harmonics or
+        tightened limits until it passes, or return it with ``verification["verified"]`` False.
+    start_zetas : list of arrays, optional
+        Start points instead of the prescreen's picks.
+    prescreen : dict, optional
+        An earlier result's prescreen (with `start_zetas`: no new prescreen is run).
+    warm : DesignResult, optional
+        Warm start from an earlier result (same NLP); the harmonic order is kept.
+    adapt_order : bool
+        Run the adaptive order at the optimum (False: keep dm's order).
+
+    Raises
+    ------
+    SolverError
+        When no start converged.
+    """
     from .generated_model import load_generated
 
     t0 = time.perf_counter()
@@ -1614,12 +1915,16 @@ def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResul
     S = prob.solver
     # prescreen
     tp = time.perf_counter()
-    zg = _grid(nz, S["prescreen_points"])
-    obj, viol, per = grid_evaluate(dm, zg)
-    grid_infeasible = check_feasibility(dm, zg, obj, viol, per, analytic_only=True)
-    pres = {"points": len(zg), "wall_time_s": time.perf_counter() - tp, "zeta": zg, "objective": obj, "violation": viol}
-    say(f"prescreen: {len(zg)} designs in {pres['wall_time_s']:.2f} s"
-        + (" - none feasible; trying Ipopt from the least-violating designs" if grid_infeasible else ""))
+    if prescreen is not None and start_zetas is not None:
+        pres, grid_infeasible = prescreen, []
+        zg, obj, viol = pres["zeta"], pres["objective"], pres["violation"]
+    else:
+        zg = _grid(nz, S["prescreen_points"])
+        obj, viol, per = grid_evaluate(dm, zg)
+        grid_infeasible = check_feasibility(dm, zg, obj, viol, per, analytic_only=True)
+        pres = {"points": len(zg), "wall_time_s": time.perf_counter() - tp, "zeta": zg, "objective": obj, "violation": viol}
+        say(f"prescreen: {len(zg)} designs in {pres['wall_time_s']:.2f} s"
+            + (" - none feasible; trying Ipopt from the least-violating designs" if grid_infeasible else ""))
     sgn = _better(dm)
     feas = np.where(viol <= 1e-9)[0]
     order = feas[np.argsort(-sgn * obj[feas])]
@@ -1641,8 +1946,9 @@ def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResul
         picked.append(k)
         if len(picked) >= S["starts"]:
             break
-    starts += [("grid", zg[k]) for k in picked]
-    nlp = warm.nlp if (warm is not None and warm.nlp is not None) else build_nlp(dm, ipopt_options)
+    starts += [("grid", zg[k]) for k in picked] if start_zetas is None else [("given", np.asarray(z, float)) for z in start_zetas]
+    hb_hist = list(warm.hb_history) if warm is not None else []
+    nlp = warm.nlp if (warm is not None and warm.nlp is not None and warm.model is dm) else build_nlp(dm, ipopt_options)
     results, outs = [], []
     for si, (kind, z0) in enumerate(starts):
         w = None
@@ -1669,8 +1975,48 @@ def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResul
             (dm.space.z_nominal >= dm.space.lb) & (dm.space.z_nominal <= dm.space.ub)) else None
     except Exception:  # pragma: no cover - nominal evaluation is informative only
         nom = None
-    return DesignResult(prob, dm, zeta, dm.space.z_of(zeta), results[best].objective, nom, results, best, kkt,
-                        o["x"], o["lam_x"], o["lam_g"], o["p"], time.perf_counter() - t0, pres, nlp)
+    res = DesignResult(prob, dm, zeta, dm.space.z_of(zeta), results[best].objective, nom, results, best, kkt,
+                       o["x"], o["lam_x"], o["lam_g"], o["p"], time.perf_counter() - t0, pres, nlp, hb_history=hb_hist)
+    if dm.needs_hb:
+        res = _refine_order(res, say, ipopt_options) if adapt_order else res
+        if res.hb_estimate is None:
+            res.hb_estimate = hb_error_estimate(res.model, [res.zeta])
+    if verify:
+        from .design_verify import verify_and_resolve
+
+        res = verify_and_resolve(res, progress=say, ipopt_options=ipopt_options)
+        res.wall_time_s = time.perf_counter() - t0
+    return res
+
+
+def _refine_order(res: DesignResult, say, ipopt_options=None) -> DesignResult:
+    """Raise the harmonic order at the optimum until its a posteriori estimate is within solver.hb_tol,
+    re-solving from the optimum each time (module docstring of :func:`solve_problem`)."""
+    tol, hmax = res.problem.solver["hb_tol"], res.problem.solver["hb_order_max"]
+    hist = list(res.hb_history)
+    while True:
+        dm = res.model
+        if dm.hb_order + 2 > hmax:
+            est = hb_error_estimate(dm, [res.zeta], DesignModel(dm.gm, dm.prob, dm.hb_order + 2))
+            est["accepted"] = est["error_estimate"] <= tol
+            if not est["accepted"]:
+                est["note"] = f"order {dm.hb_order} is the largest allowed (solver.hb_order_max = {hmax})"
+            hist.append(est)
+            res.hb_estimate, res.hb_history = est, hist
+            return res
+        new_dm, tried = adapt_hb_order(dm, [res.zeta], say)
+        hist += tried
+        if new_dm is dm:  # the estimate at this optimum is within the tolerance
+            res.hb_estimate, res.hb_history = tried[-1], hist
+            return res
+        new_dm.limit_scale = dm.limit_scale.copy()
+        say(f"re-solving at harmonic order {new_dm.hb_order} from the order-{dm.hb_order} optimum")
+        prev = res
+        res = solve_problem(res.problem, dm.gm, say, ipopt_options=ipopt_options, dm=new_dm, verify=False,
+                            start_zetas=[res.zeta], prescreen=res.prescreen, adapt_order=False)
+        res.starts = prev.starts + res.starts
+        res.best_start = len(prev.starts) + res.best_start
+        res.hb_history = hist
 
 
 def check_verify_points(prob: DesignProblem, train, points) -> int:
@@ -1695,9 +2041,10 @@ def verify_grid(res: DesignResult, points: int | None = None, progress=None) -> 
     tg = time.perf_counter() - t0
     feas = (viol <= 1e-9) & np.isfinite(obj)
     sgn = _better(dm)
-    if not feas.any():  # the optimum is feasible and no grid design is: it beats the grid
+    if not feas.any():  # no grid design meets the constraints: the optimum has nothing to be compared with
         return {"points": len(zg), "grid_best": None, "grid_best_design": None, "optimum": res.objective,
-                "relative_shortfall": None, "within_1_percent": True, "note": "no grid design is feasible",
+                "relative_shortfall": None, "within_1_percent": True, "feasible_points": 0,
+                "note": "no grid design is feasible (the feasible set is thinner than the grid spacing)",
                 "grid_wall_time_s": tg, "nlp_wall_time_s": res.wall_time_s, "time_ratio_grid_over_nlp": tg / res.wall_time_s,
                 "zeta": zg, "objective": obj, "feasible": feas}
     k = np.where(feas)[0][np.argmax(sgn * obj[feas])]
@@ -1707,6 +2054,7 @@ def verify_grid(res: DesignResult, points: int | None = None, progress=None) -> 
     else:
         rel = (res.objective - gbest) / max(abs(gbest), 1e-12)
     return {"points": len(zg), "grid_best": gbest, "grid_best_design": {v.name: float(dm.space.z_of(zg[k])[i]) for i, v in enumerate(dm.space.vars)},
+            "feasible_points": int(feas.sum()),
             "optimum": res.objective, "relative_shortfall": float(rel), "within_1_percent": bool(rel <= 0.01),
             "grid_wall_time_s": tg, "nlp_wall_time_s": res.wall_time_s, "time_ratio_grid_over_nlp": tg / res.wall_time_s,
             "zeta": zg, "objective": obj, "feasible": feas}
@@ -1732,8 +2080,9 @@ def design_summary(dm: DesignModel, zeta) -> dict:
     if dm.needs_hb:
         mt = dm.response_metrics(zeta)
         out["response"] = [{"speed_rad_s": sd.w, **{f"{m}_{k}": r[j][k] for j, m in enumerate(dm.mesh_names)
-                                                     for k in ("rms", "peak", "min", "dynamic_factor", "contact_loss")}}
-                           for sd, r in zip(dm.hb.data, mt)]
+                                                     for k in ("mean", "rms", "peak", "min", "dynamic_factor", "contact_loss")},
+                            "wind_up_rad": u}
+                           for sd, r, u in zip(dm.hb.data, mt, dm.wind_ups(zeta))]
         out["dynamic_factor_max"] = max(r[j]["dynamic_factor"] for r in mt for j in range(len(dm.W)))
         out["contact_loss"] = [{"speed_rad_s": sd.w, "mesh": m, "min_N": r[j]["min"]} for sd, r in zip(dm.hb.data, mt)
                                for j, m in enumerate(dm.mesh_names) if r[j]["contact_loss"]]
@@ -1745,7 +2094,12 @@ def result_json(res: DesignResult, verification: dict | None = None) -> dict:
     nominal_zeta = dm.space.zeta_of(dm.space.z_nominal)
     inside = bool(np.all((nominal_zeta >= -1e-12) & (nominal_zeta <= 1 + 1e-12)))
     out = {"problem": res.problem.name, "type": res.problem.type, "model": dm.gm.train.name, "shaft": res.problem.shaft,
+           "load_definition": res.problem.load_definition.value,
            "objective": res.objective, "objective_nominal": res.objective_nominal,
+           "harmonic_balance": None if not dm.needs_hb else {"order": dm.hb_order, "estimate_at_optimum": res.hb_estimate,
+                                                             "adaptive_history": res.hb_history, "tolerance": dm.prob.solver["hb_tol"]},
+           "verified": None if res.verification is None else res.verification.get("verified"),
+           "time_integration_check": res.verification, "failed_attempts": res.attempts,
            "design": res.design_dict(), "optimal": design_summary(dm, res.zeta),
            "nominal": design_summary(dm, np.clip(nominal_zeta, 0, 1)) if inside else None,
            "nominal_inside_bounds": inside,
@@ -1754,7 +2108,11 @@ def result_json(res: DesignResult, verification: dict | None = None) -> dict:
                        "wall_time_s": s.wall_time_s, "exchange_rounds": s.exchange_rounds} for s in res.starts],
            "best_start": res.best_start + 1, "kkt": res.kkt, "wall_time_s": res.wall_time_s,
            "prescreen_points": res.prescreen["points"], "static_loads": {"mesh_load_N": dict(zip(dm.mesh_names, dm.W.tolist())),
-                                                                          "shaft_torque_Nm": dm.T_shaft}}
+                                                                          "shaft_torque_Nm": dm.T_shaft},
+           "mesh_loads": {"definition": res.problem.load_definition.value,
+                          "W_N": dict(zip(dm.mesh_names, dm.W.tolist())),
+                          "meaning": ("the periodic mean mesh forces (wind-up solved per speed)" if dm.mean_load else
+                                      "the mean-stiffness static mesh forces (their periodic mean differs)")}}
     if verification:
         out["verification"] = {k: v for k, v in verification.items() if k not in ("zeta", "objective", "feasible")}
     return out
@@ -1779,7 +2137,7 @@ def derivative_check(nlp: NLP, x, pv, n_dirs: int = 4, steps=(1e-3, 1e-4, 1e-5, 
 
 def _derivative_check(nlp: NLP, x, pv, n_dirs, h, seed):
     xs, ps = nlp.x, nlp.p
-    lg = ca.SX.sym("lg", int(nlp.g.numel()))
+    lg = type(nlp.x).sym("lg", int(nlp.g.numel()))
     L = nlp.f + ca.dot(lg, nlp.g)
     fun = ca.Function("chk", [xs, ps, lg], [nlp.f, nlp.g, ca.gradient(nlp.f, xs), ca.jacobian(nlp.g, xs), ca.gradient(L, xs),
                                             ca.hessian(L, xs)[0]])

@@ -56,7 +56,8 @@ def plot_landscape(res, verification: dict, ax=None):
         ax.plot(zo[0], zo[1], "*", color="r", ms=14, mec="k", label="optimum")
         gb = verification["grid_best_design"]
         if gb is not None:  # None: no grid design is feasible
-            ax.plot(gb[vars_[0].name] / vars_[0].scale, gb[vars_[1].name] / vars_[1].scale, "x", color="k", ms=9, label="grid best")
+            ax.plot(gb[vars_[0].name] / vars_[0].scale, gb[vars_[1].name] / vars_[1].scale, "x", color="k", ms=9,
+                    label="grid best")
     if dm.space.nz >= 2:
         from matplotlib.patches import Patch
 
@@ -81,7 +82,7 @@ def _legend_below(ax, handles=None, labels=None, ncol=3):
 def _objective_label(res):
     return {"frequency_placement": "smallest relative frequency margin (maximised)",
             "lightest_shaft": "shaft mass (kg)",
-            "quiet_shaft": f"mean {res.problem.measure} mesh-force fluctuation / static load"}[res.problem.type]
+            "quiet_shaft": f"mean {res.problem.measure} mesh-force fluctuation / mesh load"}[res.problem.type]
 
 
 def plot_history(res, ax=None):

@@ -54,9 +54,14 @@ class SteadyState:
                 [[float(m.real), float(m.imag)] for m in self.multipliers]}
 
 
-def period_grid(gm: GeneratedModel, speed: float, p=None, chunk: int | None = None) -> tuple[float, float, int]:
-    """(T, h, N): the common period, a step within the step rule, N a multiple of the chunk."""
-    return _period_grid(gm, speed, p, chunk)
+def period_grid(gm: GeneratedModel, speed: float, p=None, chunk: int | None = None, refine: int = 1) -> tuple[float, float, int]:
+    """(T, h, N): the common period, a step within the step rule, N a multiple of the chunk; `refine` divides the step."""
+    if isinstance(refine, bool) or not isinstance(refine, int) or not 1 <= refine <= 8:
+        from .errors import ModelError, Problem
+
+        raise ModelError([Problem("refine", refine, "the grid refinement must be an integer 1..8", "e.g. 2")], "steady state")
+    T, h, N = _period_grid(gm, speed, p, chunk)
+    return T, h / refine, N * refine
 
 
 def elastic_spectral_radius(gm: GeneratedModel, mu: np.ndarray) -> float:
@@ -171,7 +176,7 @@ def _wind_up_factor(load: StaticLoad, mean_s: float, mean_e: float) -> float:
 
 def periodic_solution(gm: GeneratedModel, eng: Engine, w: float, load: StaticLoad, p, tol: float = 1e-7,
                       method: str = "monodromy", guess=None, keep: bool = True, outputs=("X", "D", "F"),
-                      max_iter: int = 12) -> dict:
+                      max_iter: int = 12, refine: int = 1) -> dict:
     """The periodic solution at speed w, with a mean-basis wind-up solved if the load needs it.
 
     Parameters
@@ -183,6 +188,8 @@ def periodic_solution(gm: GeneratedModel, eng: Engine, w: float, load: StaticLoa
         Extrapolation: warm-started shooting for the same two parts (the zero-wind-up part
         to the accuracy its weight 1 - c needs), combined; the monodromy decides if either
         converges slowly.
+    refine : int
+        Divide the automatic step by this (a finer grid, e.g. for a discretisation error estimate).
     guess : array or None
         Warm start (extrapolation), e.g. predicted from neighbouring speeds: a previous
         result's ``z``.
@@ -197,7 +204,7 @@ def periodic_solution(gm: GeneratedModel, eng: Engine, w: float, load: StaticLoa
 
     if method not in ("monodromy", "extrapolation"):
         raise ModelError([Problem("method", method, "unknown steady-state method", "use monodromy or extrapolation")], "steady state")
-    grid = T, h, N = period_grid(gm, w, p, eng.chunk)
+    grid = T, h, N = period_grid(gm, w, p, eng.chunk, refine)
     s = _scale(gm, load, 1.0 / T)
     blow = load.unit_scale
     solve_u = load.needs_solve(w)
@@ -301,7 +308,7 @@ def _response(gm, eng, x0, T, h, N, p, w, load, steady=True, traced=None) -> tup
 
 def periodic_steady_state(gm: GeneratedModel, speed: float, load: StaticLoad | None = None, p=None,
                           backend: str = "auto", method: str = "monodromy", tol: float = 1e-7,
-                          with_response: bool = True, max_iter: int = 12) -> SteadyState:
+                          with_response: bool = True, max_iter: int = 12, refine: int = 1) -> SteadyState:
     """The periodic steady state at a constant input speed (rad/s); see the module docstring.
 
     A mean-basis load (``dynamics.LoadBasis.MEAN``, prescribed input rotation) has its
@@ -312,7 +319,7 @@ def periodic_steady_state(gm: GeneratedModel, speed: float, load: StaticLoad | N
     p = gm._p(p)
     load = load or static_load(gm, p=p)
     eng = Engine.get(gm, backend)
-    r = periodic_solution(gm, eng, w, load, p, tol, method, keep=with_response, max_iter=max_iter)
+    r = periodic_solution(gm, eng, w, load, p, tol, method, keep=with_response, max_iter=max_iter, refine=refine)
     T, h, N = r["grid"]
     res = None
     if with_response:

@@ -222,8 +222,10 @@ def test_quiet_shaft_solution_and_independent_steady_state(gm, solved):
     sd = dm.hb.data[i]
     X = res.x_opt[nlp.layout[f"X{i}"]]
     q_nlp, qd_nlp = dm.hb.states_time(i, X, np.array([0.0]))
-    a, _ = dm.hb.wind_up(res.p_design)
-    u = np.zeros(len(gm.input_names)); u[gm.input_names.index("u_P1")] = dm.W[0] / a
+    u = np.zeros(len(gm.input_names)); u[gm.input_names.index("u_P1")] = dm.wind_ups(res.zeta)[i]
+    # the NLP's wind-up variable (mean load: solved per speed) is the one the numeric evaluator finds
+    assert u[gm.input_names.index("u_P1")] == pytest.approx(res.x_opt[nlp.layout[f"windup_{i}"]][0] * dm.static_wind_up(res.zeta),
+                                                             rel=1e-6)
     x0, traj, ts = _rk4_periodic(gm, res.p_design, sd.w, u, 2**14)
     z_nlp = np.concatenate([q_nlp[0], qd_nlp[0]])
     # the static part dominates q; compare the dynamic part (deviation from the static deflection) too
@@ -275,6 +277,23 @@ def test_lightest_shaft_solution(gm, solved):
     assert res.objective < dm.mass_nominal
     ver = D.verify_grid(res, 21)
     assert ver["within_1_percent"], ver["relative_shortfall"]
+    # issue 10 §3: the reported optimum passed the time-integration check, and an integrator independent of
+    # both the NLP's harmonic balance and the check's RK4 (DOP853 on the generated xdot) confirms K_v <= 1.44
+    assert res.verification["verified"], res.verification["status"]
+    assert res.hb_estimate["error_estimate"] <= prob.solver["hb_tol"]
+    from independent import dop853_periods
+
+    from geardyn.runtime.dynamics import static_load
+    from geardyn.runtime.steady_state import periodic_steady_state
+
+    p = res.p_design
+    load = static_load(gm, mesh_force=float(dm.W[0]), mesh="S1", p=p)
+    for w in prob.speeds:
+        ss = periodic_steady_state(gm, w, load, p, with_response=False)
+        st = dop853_periods(gm, w, ss.x0, ss.load.u, p, periods=2, rtol=1e-9, atol=1e-12)[0]
+        assert st["S1"]["mean"] == pytest.approx(dm.W[0], rel=1e-6)
+        for j, m in enumerate(dm.mesh_names):
+            assert st[m]["max"] / dm.W[j] <= prob.dynamic_factor_max * (1 + 1e-6)
 
 
 # --------------------------------------------------------------------------

@@ -1,0 +1,229 @@
+"""Every reported design optimum is verified by an evaluator independent of the NLP's (issue 10 §3).
+
+The NLP evaluates the periodic steady state by harmonic balance truncated at order H
+(``design.HarmonicBalance``).  Near a resonance that truncation can move a constraint: the
+lightest shaft of the shipped problem met K_v <= 1.44 by harmonic balance at H = 4 and
+exceeded it (1.4419) by time integration.  Here every optimum is re-evaluated by the
+periodic steady state of the generated ``xdot`` with the fixed-step RK4 monodromy
+(``steady_state.periodic_steady_state``: no harmonic truncation), on the automatic grid and
+on a grid twice as fine (the difference is the reported discretisation error estimate),
+with the problem's load definition (mean load: the wind-up solved so that the periodic mean
+input-mesh force is W).  Peaks and minima are refined on the trigonometric interpolant of
+the periodic samples.
+
+Verification rule: each dynamic constraint must hold for the time-integration value plus
+its error estimate, within 1e-6 relative (``REL_SLACK``).  A design that fails is not reported as feasible: it is re-solved,
+with more harmonics when the HB error estimate at the optimum exceeds the tolerance, else
+with the failing limits tightened by the measured HB-to-time-integration gap, until it
+passes or ``solver.verify_attempts`` re-solves are spent (then ``verified`` is False and
+the status says why).  Stresses and the wall thickness are closed forms (exact); the
+frequency margins are checked by LAPACK ``eigh`` of K_mean and M, independent of the NLP's
+eigenpair variables.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .design import DesignModel, DesignResult, adapt_hb_order, hb_error_estimate, refine_extremum
+from .dynamics import contact_loss, static_load
+from .errors import SolverError
+from .steady_state import periodic_steady_state
+
+REL_SLACK = 1e-6  # a limit counts as met within this relative slack (the NLP's own feasibility is ~1e-8 of the scaled limit)
+
+
+def _period_extrema(f: np.ndarray, T: float) -> dict:
+    """Mean, RMS, peak and minimum of a periodic signal sampled at N points on [0, T) (endpoint excluded);
+    extremes refined on its trigonometric interpolant."""
+    N = f.size
+    c = np.fft.rfft(f) / N
+    K = N // 2 - 1  # drop the Nyquist bin (its interpolant is not unique)
+    v = np.empty(2 * K + 1)
+    v[0] = c[0].real
+    v[1::2], v[2::2] = c[1:K + 1].real, c[1:K + 1].imag
+    om = 2 * np.pi * np.arange(1, K + 1) / T
+    keep = np.r_[True, np.repeat(np.abs(c[1:K + 1]) > 1e-13 * np.abs(c).max(), 2)]
+    vk, omk = v[keep], om[np.abs(c[1:K + 1]) > 1e-13 * np.abs(c).max()]
+    t = np.arange(N) * T / N
+    _, fmax = refine_extremum(vk, omk, T, t[int(np.argmax(f))], +1)
+    _, fmin = refine_extremum(vk, omk, T, t[int(np.argmin(f))], -1)
+    m = float(f.mean())
+    return {"mean": m, "rms": float(np.sqrt(np.mean((f - m) ** 2))), "peak": float(fmax), "min": float(fmin)}
+
+
+def time_integration_metrics(dm: DesignModel, zeta, refinements=(1, 2), backend: str = "auto") -> dict:
+    """Periodic steady state of one design by RK4 monodromy on the generated xdot, at every operating speed.
+
+    Returns {"speeds": [{speed, meshes: {mesh: {mean, rms, peak, min, dynamic_factor, contact_loss,
+    error: {...}}}, wind_up_rad, steps}], "wall_time_s"}.  ``error`` is |Q(h) - Q(h/2)|; the values are
+    those on the finer grid.
+    """
+    t0 = time.perf_counter()
+    gm, prob = dm.gm, dm.prob
+    p = dm.p_of_zeta(zeta)
+    j_in = dm.hb.input_mesh
+    load = static_load(gm, mesh_force=float(dm.W[j_in]), mesh=dm.mesh_names[j_in], p=p, basis=prob.load_definition)
+    rows = [[e[0] for e in gm.elements].index(m) for m in dm.mesh_names]
+    out = []
+    for w in prob.speeds:
+        per = []
+        for r in refinements:
+            ss = periodic_steady_state(gm, w, load, p, backend=backend, refine=r)
+            F = ss.response.force[:-1]
+            per.append(({m: _period_extrema(F[:, k], ss.period) for m, k in zip(dm.mesh_names, rows)}, ss))
+        fine, ss = per[-1]
+        meshes = {}
+        for j, m in enumerate(dm.mesh_names):
+            q = dict(fine[m])
+            q["dynamic_factor"] = q["peak"] / dm.W[j]
+            q["contact_loss"] = contact_loss(q["min"])
+            q["error"] = {k: abs(per[0][0][m][k] - fine[m][k]) for k in ("mean", "rms", "peak", "min")} if len(per) > 1 else {}
+            meshes[m] = q
+        out.append({"speed_rad_s": float(w), "meshes": meshes, "wind_up_rad": float(ss.load.u[int(np.argmax(np.abs(ss.load.u)))]),
+                    "steps_per_period": int(ss.nsteps), "stable": bool(ss.stable),
+                    "max_floquet_multiplier": float(ss.max_multiplier)})
+    return {"speeds": out, "method": "RK4 monodromy periodic steady state of the generated xdot (grids h and h/2)",
+            "wall_time_s": time.perf_counter() - t0}
+
+
+def verify_design(dm: DesignModel, zeta, hb_objective: float | None = None) -> dict:
+    """Constraint values and objective of one design measured independently of the NLP, and the verdict."""
+    prob = dm.prob
+    mass, tau, sig = dm.eval_geometry(zeta)
+    cons = {"shear_stress_max": {"value": tau, "limit": prob.shear_stress_max, "error": 0.0, "unit": "Pa",
+                                 "method": "closed form"},
+            "bending_stress_max": {"value": sig, "limit": prob.bending_stress_max, "error": 0.0, "unit": "Pa",
+                                   "method": "closed form"}}
+    if prob.min_wall is not None and any(v.name == "bore" for v in dm.space.vars):
+        d, db, _ = dm.space.geometry(dm.p_of_zeta(zeta))
+        cons["min_wall_thickness"] = {"value": -(d - db) / 2, "limit": -prob.min_wall, "error": 0.0, "unit": "m (negated wall)",
+                                      "method": "closed form"}
+    out = {"constraints": cons}
+    if dm.needs_eig:
+        from .modal import generalized_eig
+
+        K, M = dm.f_KM(zeta)
+        lam, _ = generalized_eig(np.array(K), np.array(M))
+        f = np.sqrt(np.clip(lam[dm.eig_modes], 0, None)) / (2 * np.pi)
+        margin = float(dm.margins_from_freqs(f).min())
+        out["frequencies_Hz_eigh"] = f.tolist()
+        if prob.frequency_margin_min is not None:
+            cons["frequency_margin_min"] = {"value": -margin, "limit": -prob.frequency_margin_min, "error": 0.0, "unit": "1",
+                                            "method": "LAPACK eigh"}
+        if prob.type == "frequency_placement":
+            out["objective"] = margin
+            out["objective_method"] = "LAPACK eigh of K_mean, M"
+    if dm.needs_hb:
+        ti = time_integration_metrics(dm, zeta)
+        out["time_integration"] = ti
+        worst = {}
+        for i, row in enumerate(ti["speeds"]):
+            for j, m in enumerate(dm.mesh_names):
+                q = row["meshes"][m]
+                e = q["error"].get("peak", 0.0)
+                if prob.type == "lightest_shaft" and prob.dynamic_factor_max is not None:
+                    worst.setdefault("dynamic_factor_max", []).append(
+                        (q["dynamic_factor"], prob.dynamic_factor_max, e / dm.W[j], i, j))
+                if prob.type == "lightest_shaft" and prob.dynamic_force_max is not None:
+                    worst.setdefault("dynamic_force_max", []).append((q["peak"], prob.dynamic_force_max, e, i, j))
+        for k, items in worst.items():
+            val, lim, err, i, j = max(items, key=lambda it: (it[0] + it[2]) / it[1])
+            cons[k] = {"value": val, "limit": lim, "error": err, "unit": "1" if k == "dynamic_factor_max" else "N",
+                       "method": "time integration", "speed_rad_s": float(prob.speeds[i]), "mesh": dm.mesh_names[j],
+                       "per_speed_mesh": [{"speed_rad_s": float(prob.speeds[it[3]]), "mesh": dm.mesh_names[it[4]],
+                                           "speed_index": it[3], "mesh_index": it[4], "value": it[0], "error": it[2]}
+                                          for it in items]}
+        if prob.type == "lightest_shaft":
+            out["objective"] = mass
+            out["objective_method"] = "closed form (mass)"
+        else:
+            tot = 0.0
+            for row in ti["speeds"]:
+                for j, m in enumerate(dm.mesh_names):
+                    q = row["meshes"][m]
+                    val = q["rms"] if prob.measure == "rms" else q["peak"] - q["min"]
+                    tot += prob.mesh_weights.get(m, 0.0) * val / dm.W[j]
+            out["objective"] = tot / len(ti["speeds"])
+            out["objective_method"] = "time integration"
+            if hb_objective is not None:
+                out["objective_relative_difference_to_nlp"] = (hb_objective - out["objective"]) / abs(out["objective"])
+        out["contact_loss"] = [{"speed_rad_s": r["speed_rad_s"], "mesh": m, "min_N": r["meshes"][m]["min"]}
+                               for r in ti["speeds"] for m in dm.mesh_names if r["meshes"][m]["contact_loss"]]
+    for c in cons.values():
+        c["satisfied"] = bool(c["value"] + c["error"] <= c["limit"] + REL_SLACK * abs(c["limit"]))
+    out["violated"] = [k for k, c in cons.items() if not c["satisfied"]]
+    out["verified"] = not out["violated"]
+    return out
+
+
+def verify_and_resolve(res: DesignResult, progress=None, ipopt_options=None) -> DesignResult:
+    """Verify res; re-solve (more harmonics, or tightened limits) until verified or the attempts are spent."""
+    from .design import solve_problem
+
+    say = progress or (lambda msg: None)
+    attempts = []
+    tol = res.problem.solver["hb_tol"]
+    for attempt in range(res.problem.solver["verify_attempts"] + 1):
+        dm = res.model
+        ver = verify_design(dm, res.zeta, res.objective)
+        ver["harmonic_order"] = dm.hb_order if dm.needs_hb else None
+        ver["attempt"] = attempt + 1
+        res.verification = ver
+        if dm.needs_hb:
+            ks = ver["constraints"].get("dynamic_factor_max") or ver["constraints"].get("dynamic_force_max")
+            say("time-integration check: " + (f"{ks['method']} max {ks['value']:.6g} (+- {ks['error']:.1e}) vs limit "
+                                              f"{ks['limit']:g} at {ks['speed_rad_s']:g} rad/s, " if ks else "")
+                + f"objective {ver['objective']:.6g} ({ver['objective_method']}; {ver['time_integration']['wall_time_s']:.1f} s): "
+                + ("verified" if ver["verified"] else f"VIOLATED: {', '.join(ver['violated'])}"))
+        if ver["verified"]:
+            ver["status"] = "verified by an independent evaluator"
+            res.attempts = attempts
+            return res
+        if attempt == res.problem.solver["verify_attempts"]:
+            break
+        est = res.hb_estimate or hb_error_estimate(dm, [res.zeta])
+        attempts.append({"design": res.design_dict(), "objective": res.objective, "harmonic_order": dm.hb_order,
+                         "hb_error_estimate": est["error_estimate"], "violated": ver["violated"],
+                         "constraints": {k: ver["constraints"][k] for k in ver["violated"]}})
+        if est["error_estimate"] > tol and dm.hb_order + 2 <= res.problem.solver["hb_order_max"]:
+            new_dm, hist = adapt_hb_order(dm, [res.zeta], say)
+            attempts[-1]["action"] = f"harmonic order {dm.hb_order} -> {new_dm.hb_order}"
+            say(f"re-solving with {attempts[-1]['action']}")
+            new_dm.limit_scale = dm.limit_scale.copy()
+            try:
+                new = solve_problem(res.problem, dm.gm, progress, ipopt_options=ipopt_options, dm=new_dm, verify=False,
+                                    start_zetas=[res.zeta], prescreen=res.prescreen, adapt_order=False)
+            except SolverError as exc:
+                attempts[-1]["result"] = f"re-solve failed: {exc}"
+                break
+            new.hb_history = res.hb_history + hist
+        else:  # tighten the violated dynamic limits by the measured HB-to-time-integration gap
+            hb = dm.response_metrics(res.zeta)
+            for k in ver["violated"]:
+                c = ver["constraints"][k]
+                if "per_speed_mesh" not in c:
+                    continue  # a closed-form constraint cannot be violated at an NLP optimum beyond its tolerance
+                for it in c["per_speed_mesh"]:
+                    i, j = it["speed_index"], it["mesh_index"]
+                    hb_val = hb[i][j]["dynamic_factor"] if k == "dynamic_factor_max" else hb[i][j]["peak"]
+                    gap = it["value"] + it["error"] - hb_val  # > 0: the time integration sees more than the HB
+                    need = (c["limit"] - gap) * (1 - 0.1 * REL_SLACK)
+                    dm.limit_scale[i, j] = min(dm.limit_scale[i, j], need / c["limit"])
+            attempts[-1]["action"] = "dynamic limits tightened to " + ", ".join(
+                f"{s_:.6f}" for s_ in dm.limit_scale.ravel()) + " x the limit (per speed and mesh)"
+            say(f"re-solving with {attempts[-1]['action']}")
+            try:
+                new = solve_problem(res.problem, dm.gm, progress, warm=res, ipopt_options=ipopt_options, dm=dm, verify=False,
+                                    start_zetas=[], prescreen=res.prescreen, adapt_order=False)
+            except SolverError as exc:
+                attempts[-1]["result"] = f"re-solve failed: {exc}"
+                break
+        new.starts = res.starts + new.starts  # every Ipopt run that led here
+        new.best_start += len(res.starts)
+        res = new
+    res.attempts = attempts
+    res.verification["status"] = (f"NOT verified after {len(attempts)} re-solve(s): {', '.join(res.verification['violated'])} "
+                                  "violated under time integration; the design is not reported as feasible")
+    return res
