@@ -455,11 +455,11 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
             solver[k] = val
     if isinstance(solver["hb_tol"], float) and not math.isfinite(solver["hb_tol"]):
         v.add("solver.hb_tol", solver["hb_tol"], "must be a finite positive number", f"e.g. {_SOLVER_DEFAULTS['hb_tol']}")
+    if not v.problems:
+        v.problems += solver_budget_problems(solver, train, ptype, len(variables), len(speeds))
     if solver["hb_order_max"] < solver["hb_order"]:
         v.add("solver.hb_order_max", solver["hb_order_max"], f"is below the starting order hb_order = {solver['hb_order']}",
               "give hb_order_max >= hb_order")
-    if not v.problems:
-        v.problems += solver_budget_problems(solver, train, ptype, len(variables), len(speeds))
     if v.problems:
         raise ModelError(v.problems, source)
     return DesignProblem(name, ptype, model, shaft, kind, variables, fixed, T_in, speeds, srange, harmonics, measure,
@@ -514,6 +514,7 @@ def solver_budget_problems(solver: dict, train, ptype, nz: int, n_speeds: int) -
                          f"a harmonic-balance NLP of up to {U} unknowns ({n_speeds} speed(s))",
                          memory_bytes=U * HB_BYTES_PER_UNKNOWN, seconds=HB_SECONDS_COEFF * U**1.5,
                          fix="lower hb_order (4 resolves the built-in trains) or use fewer speeds", source="problem")
+        if ptype != "frequency_placement" and solver["hb_order_max"] > solver["hb_order"]:
             Umax = hb_unknowns(train, solver["hb_order_max"], n_speeds)
             check_budget("solver.hb_order_max", solver["hb_order_max"],
                          f"the adaptive harmonic order may reach a harmonic-balance NLP of up to {Umax} unknowns",
