@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 import sympy as sp
-from geardyn.runtime.modal import generalized_eig
+from scipy.linalg import eigh
 
 from . import source_transcription as S
 
@@ -209,7 +209,7 @@ def frequency_bracket(eom, sys_, numeric: dict, ranges: dict) -> dict:
         vals = {sys_.p[k]: v for k, v in numeric.items()} | {sys_.p[k]: v for k, v in over.items()}
         K = np.array(Kmean.subs(vals).evalf(), dtype=float)
         M = np.array(eom.M.subs(vals).evalf(), dtype=float)
-        lam, _ = generalized_eig(K, M)
+        lam, _ = eigh(K, M)
         return np.sqrt(np.clip(lam, 0, None)) / (2 * np.pi)
 
     lo = freqs({k: v[0] for k, v in ranges.items()})
@@ -260,7 +260,7 @@ def mode1_translation_claim(K: np.ndarray, M: np.ndarray, names: list[str], mass
     claims : dict
         {label: frequency in Hz} of the modes the source says are P2 translation (Table 2 mode 1, Table 3 0.25x).
     """
-    lam, phi = generalized_eig(K, M)
+    lam, phi = eigh(K, M)
     ip = names.index("y_P2")
     ke = (phi**2) * np.diag(M)[:, None]
     ke = ke / ke.sum(axis=0)

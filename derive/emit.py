@@ -9,15 +9,15 @@ Names from the model file are data: they reach the module only as the validated
 plain identifiers the derivation builds from them (``kb_<bearing>``) and as
 ``repr()`` strings.  :func:`check_emitted_names` asserts this again at emission
 time (defence in depth behind the model validator), and the finished text must
-pass :func:`geardyn.runtime.emitted_code.audit_module` before it is written.
+pass :func:`geardyn.core.emitted_code.audit_module` before it is written.
 """
 from __future__ import annotations
 
 import sympy as sp
-from geardyn.runtime.errors import EmittedCodeError
-from geardyn.runtime.names import EMITTER_NAMES, clashes, is_plain_identifier
+from geardyn.core.errors import EmittedCodeError
+from geardyn.core.names import EMITTER_NAMES, clashes, is_plain_identifier
 
-from geardyn.runtime.reproducible import MODEL_DIGITS
+from geardyn.core.reproducible import MODEL_DIGITS
 
 from .system import LinearEOM, SymbolicTrain
 

@@ -18,11 +18,12 @@ from pathlib import Path
 import sympy as sp
 
 from geardyn import __version__
-from geardyn.runtime.emitted_code import audit_module
-from geardyn.runtime.errors import ModelError, Problem
-from geardyn.runtime.model import GearTrain, load_model
-from geardyn.runtime.provenance import GENERATOR, TOOLS, combined_hash, derivation_inputs, generated_root_for, package_version
-from geardyn.runtime.reproducible import MODEL_DIGITS
+from geardyn.core.emitted_code import audit_module
+from geardyn.core.errors import ModelError, Problem
+from geardyn.core.loading import load_model
+from geardyn.core.model import GearTrain
+from geardyn.core.provenance import GENERATOR, TOOLS, combined_hash, derivation_inputs, generated_root_for, package_version
+from geardyn.core.reproducible import MODEL_DIGITS
 
 from .emit import emit_module
 from .lagrange import derive_lagrange

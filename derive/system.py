@@ -28,7 +28,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from geardyn.runtime.model import GearTrain, window_constants
+from geardyn.core.mesh_laws import window_constants
+from geardyn.core.model import GearTrain
 
 
 @dataclass(frozen=True)

@@ -1,65 +1,10 @@
-"""Checks of a validated gear train that look at derived quantities and model size.
+"""Moved to :mod:`geardyn.core.plausibility` (issue 11: the model core imports neither derive nor runtime).
 
-The validator (:mod:`geardyn.runtime.model`) checks each value in a file on its own,
-including its physically plausible range (:data:`geardyn.runtime.units.PLAUSIBLE`).
-This module checks what only follows from several values together, and the size
-of the model, so that no accepted file can overflow the numerics or make the
-derivation run for hours:
-
-* the shaft stiffnesses ``3EI/L^3`` (N/m) and ``GJ/L`` (N*m/rad) computed from the
-  geometry lie in the plausible stiffness ranges;
-* the cycle-mean mesh stiffness of every law (a tabulated law is written as plain
-  numbers with one unit) lies in the plausible stiffness range;
-* at most ``MAX_GEARS`` gears, and at most ``MAX_HARMONICS`` harmonics of order at
-  most ``MAX_HARMONIC_ORDER`` in every mesh-stiffness law and transmission error.
-
-Every refusal is a :class:`~geardyn.runtime.errors.Problem` naming the field.
+Transitional alias: ``geardyn.runtime.plausibility`` is the same module object as ``geardyn.core.plausibility``
+(so monkeypatching and private names keep working).  Import from geardyn.core in new code.
 """
-from __future__ import annotations
+import sys
 
-from .errors import Problem
-from .units import plausible_range_text, range_problem
+from geardyn.core import plausibility as _moved
 
-# Model size.  The derivation is symbolic: its time grows with the number of
-# coordinates (two per gear) and of harmonic terms; the built-in models have 2-4
-# gears and 1-20 harmonics and derive in 1-4 s.
-MAX_GEARS = 20
-MAX_HARMONICS = 40
-# The time integration takes >= 128 steps per mesh period, so a harmonic of order
-# 50 still gets 2.5 steps per cycle; higher orders would not be resolved.
-MAX_HARMONIC_ORDER = 50
-
-
-def derived_problems(train) -> list[Problem]:
-    """Problems of a validated GearTrain that involve derived quantities or the model size."""
-    out: list[Problem] = []
-    if len(train.gears) > MAX_GEARS:
-        out.append(Problem("gears", f"{len(train.gears)} gears", f"more than {MAX_GEARS} gears",
-                           "split the train into smaller models (the symbolic derivation grows quickly with the size)"))
-    for s in train.shafts.values():
-        for what, value, kind, unit in (("lateral", s.lateral_stiffness, "stiffness", "N/m"),
-                                        ("torsional", s.torsional_stiffness, "torsional_stiffness", "N*m/rad")):
-            why = range_problem(kind, value)
-            if why is not None:
-                out.append(Problem(f"shafts.{s.name}", f"{what} stiffness {value:.4g} {unit} from the geometry and multiplier",
-                                   f"the {what} shaft stiffness is {why}",
-                                   f"check diameter, bore, length, the material and the multiplier "
-                                   f"(accepted: {plausible_range_text(kind)})"))
-    for m in train.meshes.values():
-        law = m.stiffness
-        why = range_problem("stiffness", law.mean)
-        if why is not None:
-            out.append(Problem(f"meshes.{m.name}.stiffness", f"mean {law.mean:.4g} N/m ({law.law} law)",
-                               f"the mean mesh stiffness is {why}",
-                               f"check the values and their unit (accepted: {plausible_range_text('stiffness')})"))
-        for label, harms in (("stiffness", law.harmonics), ("transmission_error", m.transmission_error)):
-            fld = f"meshes.{m.name}.{label}"
-            if len(harms) > MAX_HARMONICS:
-                out.append(Problem(fld, f"{len(harms)} harmonics", f"more than {MAX_HARMONICS} harmonics",
-                                   f"keep at most {MAX_HARMONICS} (each one is a term of the symbolic derivation)"))
-            top = max((h.order for h in harms), default=0)
-            if top > MAX_HARMONIC_ORDER:
-                out.append(Problem(fld, f"harmonic order {top}", f"order above {MAX_HARMONIC_ORDER}",
-                                   f"keep orders <= {MAX_HARMONIC_ORDER}: the integrator takes 128 steps per mesh period, "
-                                   "so higher orders are not resolved"))
-    return out
+sys.modules[__name__] = _moved

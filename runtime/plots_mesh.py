@@ -1,12 +1,13 @@
 """Figures of the mesh-stiffness computation.  Every function takes ``ax=None``, returns the axes, never calls show()."""
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 if TYPE_CHECKING:
-    from .mesh_stiffness import MeshStiffnessResult
+    from geardyn.core.mesh_stiffness import MeshStiffnessResult
 
 
 def plot_mesh_stiffness(result: MeshStiffnessResult, ax=None):
@@ -62,4 +63,37 @@ def plot_compliance_terms(result: MeshStiffnessResult, ax=None):
     ax.set_xlabel("contact position along line of action from A [mm]")
     ax.set_ylabel("compliance [µm/kN]")
     ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    return ax
+
+
+def plot_tooth_profile(gear, ax=None, n: int = 200):
+    """Draw one tooth of ``gear`` (GearGeometry) as generated: involute, trochoid fillet, root
+    and tip arcs, both flanks, in tooth-beam coordinates [mm]; returns the Axes."""
+    import matplotlib.pyplot as plt  # lazy: keeps the module import light
+
+    from geardyn.core.fillet import trochoid_fillet
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 5))
+    f = trochoid_fillet(gear)
+    xf, yf, _, _ = f.beam_points(np.linspace(f.phi_root, f.phi_end, n))
+    rb = gear.base_radius
+    t0 = math.sqrt(max((f.end_radius / rb) ** 2 - 1.0, 0.0))
+    t = np.linspace(t0, gear.tip_roll, n)
+    wi = rb * (1 + 1j * t) * np.exp(1j * (gear.base_half_angle - t))
+    psi_a = float(gear.half_angle_at(gear.tip_radius))
+    wa = gear.tip_radius * np.exp(1j * np.linspace(psi_a, -psi_a, 50))
+    wr = gear.root_radius * np.exp(1j * np.linspace(gear.root_half_angle, math.pi / gear.z, 20))
+    for sign, lab in ((1, True), (-1, False)):
+        ax.plot(wi.real * 1e3, sign * wi.imag * 1e3, "C0", label="involute" if lab else None)
+        ax.plot(xf * 1e3, sign * yf * 1e3, "C1", lw=2, label="trochoid fillet (rack-generated)" if lab else None)
+        ax.plot(wr.real * 1e3, sign * wr.imag * 1e3, "C2", label="root circle" if lab else None)
+    ax.plot(wa.real * 1e3, wa.imag * 1e3, "C0")
+    ax.plot([f.end_radius * math.cos(float(f.polar(f.phi_end)[1])) * 1e3],
+            [f.end_radius * math.sin(float(f.polar(f.phi_end)[1])) * 1e3], "ko", ms=4,
+            label=f"junction r = {f.end_radius * 1e3:.3f} mm")
+    ax.set_aspect("equal")
+    ax.set_xlabel("along the tooth centre line x [mm]")
+    ax.set_ylabel("half thickness y [mm]")
+    ax.legend(fontsize="small", loc="center")  # the tooth's inside is empty
     return ax

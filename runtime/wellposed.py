@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import Problem
+from geardyn.core.errors import Problem
 
 NULL_TOL = 1e-9  # singular value of the column-scaled B below this fraction of the largest = strain-free
 # smallest elastic eigenvalue / largest: below this the smallest natural frequency is

@@ -206,7 +206,7 @@ def test_plot_tooth_profile_returns_axes():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from geardyn.runtime.fillet import plot_tooth_profile
+    from geardyn.runtime.plots_mesh import plot_tooth_profile
 
     ax = plot_tooth_profile(_gear(29))
     assert ax.get_xlabel().endswith("[mm]") and len(ax.get_lines()) >= 7

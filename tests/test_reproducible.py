@@ -250,7 +250,7 @@ def test_code_hash_is_the_same_on_other_python_versions():
               "files = json.loads(sys.argv[2])\n"
               "print(json.dumps({k: m.source_hash(open(p, encoding='utf-8').read()) for k, p in files.items()}))\n")
     here = {k: reproducible.source_hash(Path(p).read_text(encoding="utf-8")) for k, p in files.items()}
-    mod = str(resources.files("geardyn.runtime") / "reproducible.py")
+    mod = str(resources.files("geardyn.core") / "reproducible.py")
     for minor, exe in others.items():
         out = subprocess.run([exe, "-c", script, mod, json.dumps(files)], capture_output=True, text=True, check=True)
         assert json.loads(out.stdout) == here, f"Python 3.{minor}"

@@ -1,0 +1,135 @@
+"""Field checks shared by the validators: collect a Problem for every bad value, never raise."""
+from __future__ import annotations
+
+import math
+
+from .errors import Problem, short_repr
+from .model import Damping, Harmonic
+from .names import name_error, name_problem
+from .units import UnitProblem, parse_quantity, range_text, si_unit
+
+
+def _path(table: str, key) -> str:
+    """The field path of `key` in `table` for messages: table.key, or table[repr] for a key that is not a plain name."""
+    return f"{table}.{key}" if name_error(key) is None else f"{table}[{short_repr(key, 40)}]"
+
+
+def _one_of(names, what: str) -> str:
+    """'use one of: a, b' over the valid names; never an empty list."""
+    ok = [n for n in (names or {}) if name_error(n) is None]
+    return f"use one of: {', '.join(ok)}" if ok else f"the model defines no valid {what}: add one"
+
+
+class Checker:
+    """Collects :class:`Problem` s in ``self.problems``; each check returns the value or None."""
+
+    def __init__(self, source: str):
+        self.source = source
+        self.problems: list[Problem] = []
+
+    # -- helpers -------------------------------------------------------
+    def add(self, fld, value, message, fix):
+        self.problems.append(Problem(fld, value, message, fix))
+
+    def keys(self, table, allowed, required, where):
+        if not isinstance(table, dict):
+            self.add(where, table, "must be a table", f"write it as [{where}] with keys {sorted(allowed)}")
+            return False
+        for k in sorted(set(table) - allowed, key=str):
+            self.add(_path(where, k), table[k], "unknown key", f"remove it or use one of: {', '.join(sorted(allowed))}")
+        for k in sorted(set(required) - set(table)):
+            self.add(f"{where}.{k}", "(missing)", "required key is missing", f"add {k} = ... to [{where}]")
+        return True
+
+    def ref(self, value, fld):
+        """A name reference (gear, material, ...) must be a plain-identifier string; else a problem, None."""
+        if value is None:
+            return None
+        pr = name_problem(value, fld, example='"P1"')
+        if pr is not None:
+            self.problems.append(pr)
+            return None
+        return value
+
+    def name(self, table: str, key, path_name: bool = False) -> tuple[str, bool]:
+        """Check a table key used as a name: (the field path to report its contents under, valid?).
+
+        An entry with a bad name is still checked, but left out of the model (so it causes no
+        follow-on problems and its name never reaches a message unquoted)."""
+        pr = name_problem(key, f"{table} (a table name)", example=f"[{table}.P1]" if table != "model.name" else '"my_train"',
+                          path_name=path_name)
+        if pr is not None:
+            self.problems.append(pr)
+        return _path(table, key), pr is None
+
+    def qty(self, table, key, kind, where, positive=True, allow_zero=False):
+        fld = f"{where}.{key}"
+        if key not in table:
+            return None
+        try:
+            x = parse_quantity(table[key], kind)
+        except UnitProblem as exc:
+            self.add(fld, table[key], exc.message, exc.fix)
+            return None
+        if positive and (x < 0 or (x == 0 and not allow_zero)):
+            self.add(fld, table[key], "must be " + ("zero or positive" if allow_zero else "positive"),
+                     f"give a physical value > 0 {si_unit(kind)}")
+            return None
+        return x
+
+    def number(self, table, key, where, lo=None, hi=None, lo_open=False, hi_open=False, what="number"):
+        fld = f"{where}.{key}"
+        if key not in table:
+            return None
+        x = table[key]
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            self.add(fld, x, f"must be a finite dimensionless {what}", "write a plain number, e.g. 1.0")
+            return None
+        bad = (lo is not None and (x < lo or (lo_open and x == lo))) or (hi is not None and (x > hi or (hi_open and x == hi)))
+        if bad:
+            rng = range_text(lo, hi, lo_open, hi_open)
+            self.add(fld, x, f"must be {rng}", f"give a {what} {rng}")
+            return None
+        return float(x)
+
+    def damping(self, table, where, ratio_key, coef_key, kind="damping"):
+        has_r, has_c = ratio_key in table, coef_key in table
+        if has_r and has_c:
+            self.add(f"{where}.{ratio_key}", table[ratio_key], f"both {ratio_key} and {coef_key} are given", "give only one of them")
+            return None
+        if not has_r and not has_c:
+            self.add(f"{where}.{ratio_key}", "(missing)", "no damping is stated",
+                     f"add {ratio_key} = 0.02 (fraction of critical) or {coef_key} = \"... {si_unit(kind)}\"; write 0.0 for none")
+            return None
+        if has_r:
+            z = self.number(table, ratio_key, where, lo=0.0, hi=1.0, hi_open=True, what="damping ratio")
+            return None if z is None else Damping("ratio", z)
+        c = self.qty(table, coef_key, kind, where, positive=True, allow_zero=True)
+        return None if c is None else Damping("coefficient", c)
+
+    def harmonics(self, lst, where, trig, kind="stiffness"):
+        out = []
+        if not isinstance(lst, list):
+            self.add(where, lst, "must be a list of {order, amplitude, phase} tables", "write e.g. [{ order = 1, amplitude = ..., phase = \"0 deg\" }]")
+            return None
+        ok = True
+        for i, h in enumerate(lst):
+            w = f"{where}[{i}]"
+            if not self.keys(h, {"order", "amplitude", "phase"}, {"order", "amplitude", "phase"}, w):
+                ok = False
+                continue
+            o = h.get("order")
+            if isinstance(o, bool) or not isinstance(o, int) or o < 1:
+                self.add(f"{w}.order", o, "must be an integer >= 1", "give the harmonic order 1, 2, 3, ...")
+                ok = False
+            a = self.qty(h, "amplitude", kind, w, positive=True, allow_zero=True)
+            ph = self.qty(h, "phase", "angle", w, positive=False)
+            if a is None or ph is None:
+                ok = False
+            if ok:
+                out.append(Harmonic(int(o), a, ph, trig))
+        orders = [h.order for h in out]
+        if len(set(orders)) != len(orders):
+            self.add(where, orders, "a harmonic order appears twice", "merge the repeated orders")
+            ok = False
+        return tuple(out) if ok else None

@@ -1,0 +1,74 @@
+"""Load a model file: find it (built-in name or path), read the TOML, validate it in one pass.
+
+Every problem in a file is collected and reported together in one
+:class:`~geardyn.core.errors.ModelError`.  Loading runs no numerics.
+"""
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from .errors import ModelError, Problem
+from .model import GearTrain
+from .plausibility import derived_problems
+from .reproducible import canonical_hash  # noqa: F401  (part of this module's interface)
+from .structure import MODEL_SCHEMA, shape_problems
+from .tomlfile import read_toml
+from .validation import Validator
+
+
+def builtin_model_path(name: str = "two_stage") -> Path:
+    p = resources.files("geardyn") / "models" / f"{name}.toml"
+    return Path(str(p))
+
+
+def builtin_model_names() -> list[str]:
+    d = Path(str(resources.files("geardyn") / "models"))
+    return sorted(p.stem for p in d.glob("*.toml"))
+
+
+def resolve_model_path(model: str | Path | None) -> Path:
+    """A model argument: None -> built-in default; a built-in name; or a file path."""
+    if model is None:
+        return builtin_model_path("two_stage")
+    s = str(model)
+    if not s.endswith(".toml") and s in builtin_model_names():
+        return builtin_model_path(s)
+    p = Path(s)
+    if not p.is_file():
+        raise ModelError(
+            [Problem("--model", s, "no such model file and no built-in model of that name",
+                     f"give a path to a .toml model file or one of: {', '.join(builtin_model_names())}")],
+            source="command line",
+        )
+    return p
+
+
+def is_builtin(train: "GearTrain") -> bool:
+    """True when train was read from the package's own model file of its name (a built-in model).
+
+    A copy of a built-in file elsewhere, even with the same [model] name, is a user model.
+    """
+    if train.name not in builtin_model_names():
+        return False
+    return Path(train.source).resolve() == builtin_model_path(train.name).resolve()
+
+
+def load_model(model: str | Path | None = None) -> GearTrain:
+    """Load and validate a model file (or a built-in model name)."""
+    path = resolve_model_path(model)
+    return model_from_dict(read_toml(path, "model file"), source=str(path))
+
+
+def model_from_dict(data: dict, source: str = "model") -> GearTrain:
+    shape = shape_problems(data, MODEL_SCHEMA)
+    if shape:
+        raise ModelError(shape, source)
+    v = Validator(source)
+    train = v.build(data)
+    if v.problems:
+        raise ModelError(v.problems, source)
+    problems = derived_problems(train)
+    if problems:
+        raise ModelError(problems, source)
+    return train

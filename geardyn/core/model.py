@@ -1,0 +1,252 @@
+"""The gear-train model as data (SI units throughout): the schema of a validated model.
+
+Shared by the symbolic stage (``geardyn.derive``) and the numeric stage (``geardyn.runtime``);
+imports neither.  Loading and validation: :mod:`geardyn.core.loading`, :mod:`geardyn.core.validation`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from . import reproducible
+from .kinematics import speed_ratios as _speed_ratios
+from .parameters import Parameter, model_inputs, model_parameters
+
+MIN_TEETH = 5
+FORMAT_VERSION = 1
+
+
+# --------------------------------------------------------------------------
+# data classes (SI units throughout)
+# --------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Harmonic:
+    """One term a*trig(order*phi_mesh + phase); trig is 'sin' or 'cos'."""
+
+    order: int
+    amplitude: float
+    phase: float
+    trig: str
+
+
+@dataclass(frozen=True)
+class Material:
+    name: str
+    youngs_modulus: float  # Pa
+    poisson_ratio: float
+    density: float  # kg/m^3
+
+    @property
+    def shear_modulus(self) -> float:  # Pa, isotropic
+        return self.youngs_modulus / (2.0 * (1.0 + self.poisson_ratio))
+
+
+@dataclass(frozen=True)
+class Gear:
+    name: str
+    teeth: int
+    module: float  # m
+    face_width: float  # m
+    pressure_angle: float  # rad
+    addendum_coefficient: float
+    dedendum_coefficient: float
+    profile_shift: float
+    mass: float  # kg
+    inertia: float  # kg*m^2
+    rotation: str  # "free" | "prescribed"
+    bore: float | None = None  # m, bore (hub) diameter if the model file states one (core.gear_body)
+
+    @property
+    def pitch_radius(self) -> float:
+        return 0.5 * self.module * self.teeth
+
+    @property
+    def base_radius(self) -> float:
+        # libm's cos is rounded (core.reproducible), not the product: base radii stay exactly
+        # proportional to the tooth counts, as the kinematics rb_a Omega_a = rb_b Omega_b needs
+        return self.pitch_radius * reproducible.round_model_constant(math.cos(self.pressure_angle))
+
+    @property
+    def root_radius(self) -> float:
+        return self.pitch_radius - self.module * (self.dedendum_coefficient - self.profile_shift)
+
+    @property
+    def tip_radius(self) -> float:
+        return self.pitch_radius + self.module * (self.addendum_coefficient + self.profile_shift)
+
+
+@dataclass(frozen=True)
+class Damping:
+    """Either a damping ratio (of critical, on the element's own mass) or a coefficient."""
+
+    kind: str  # "ratio" | "coefficient"
+    value: float
+
+
+@dataclass(frozen=True)
+class Bearing:
+    name: str
+    gear: str
+    stiffness: float  # N/m
+    damping: Damping
+
+
+@dataclass(frozen=True)
+class MeshLaw:
+    """k(phi) over the mesh phase phi.  Harmonic laws: mean + sum a_n trig(n phi + phase_n).
+
+    rectangular: mean + (k_double - k_single) (window(phi + phase) - window_mean), with the
+    smoothed window of :func:`rectangular_window` (duty = contact ratio - 1).
+    """
+
+    law: str  # constant | sinusoid | fourier | rectangular | tabulated | geometry
+    mean: float  # N/m, the exact cycle mean
+    harmonics: tuple[Harmonic, ...]
+    duty: float = 0.0  # rectangular: double-contact fraction of the cycle
+    edge_width: float = 0.0  # rectangular: edge rise, fraction of a cycle
+    window_mean: float = 0.0  # rectangular: cycle mean of the window
+    info: dict = field(default_factory=dict, compare=False)
+
+    @property
+    def minimum_bound(self) -> float:
+        """A lower bound of k over the cycle."""
+        if self.law == "rectangular":
+            return self.mean - abs(self.harmonics[0].amplitude) * self.window_mean
+        return self.mean - sum(abs(h.amplitude) for h in self.harmonics)
+
+
+@dataclass(frozen=True)
+class Mesh:
+    name: str
+    pinion: str
+    gear: str
+    line_of_action: int  # +1 / -1
+    stiffness: MeshLaw
+    damping: Damping
+    transmission_error: tuple[Harmonic, ...]  # sin convention, m
+    contact_ratio: float
+
+
+@dataclass(frozen=True)
+class Shaft:
+    name: str
+    gears: tuple[str, str]
+    material: Material
+    diameter: float  # m
+    bore: float  # m
+    length: float  # m
+    lateral_stiffness_multiplier: float
+    torsional_stiffness_multiplier: float
+    lateral_damping: Damping
+    torsional_damping: Damping
+
+    @property
+    def area_moment(self) -> float:  # m^4
+        return math.pi * (self.diameter**4 - self.bore**4) / 64.0
+
+    @property
+    def lateral_stiffness(self) -> float:  # N/m, 3EI/L^3 times multiplier
+        return self.lateral_stiffness_multiplier * 3.0 * self.material.youngs_modulus * self.area_moment / self.length**3
+
+    @property
+    def torsional_stiffness(self) -> float:  # N*m/rad, GJ/L times multiplier
+        return self.torsional_stiffness_multiplier * self.material.shear_modulus * 2.0 * self.area_moment / self.length
+
+    @property
+    def mass(self) -> float:  # kg
+        return self.material.density * math.pi * (self.diameter**2 - self.bore**2) / 4.0 * self.length
+
+
+@dataclass(frozen=True)
+class Boundary:
+    role: str  # motor | load
+    gear: str
+    rotation: str  # prescribed | free
+    inertia: float  # kg*m^2 added rigidly to the gear when free (0 when prescribed)
+
+
+@dataclass(frozen=True)
+class ProportionalDamping:
+    """C += alpha M + beta K_mean, with (alpha, beta) from two target modal damping ratios."""
+
+    alpha: float  # 1/s
+    beta: float  # s
+    ratios: tuple[float, float]
+    frequencies_hz: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Coordinate:
+    name: str
+    kind: str  # "y" | "theta"
+    gear: str
+    unit: str
+
+
+@dataclass(frozen=True)
+class GearTrain:
+    name: str
+    title: str
+    materials: dict[str, Material]
+    gears: dict[str, Gear]
+    bearings: dict[str, Bearing]
+    meshes: dict[str, Mesh]
+    shafts: dict[str, Shaft]
+    boundary: dict[str, Boundary]
+    coordinate_order: tuple[str, ...]
+    proportional_damping: ProportionalDamping | None
+    input_hash: str
+    source: str
+    raw: dict = field(repr=False, compare=False, default_factory=dict)
+
+    # ---- structure ---------------------------------------------------
+    def coordinates(self) -> list[Coordinate]:
+        avail = {}
+        for g in self.gears.values():
+            avail[f"y_{g.name}"] = Coordinate(f"y_{g.name}", "y", g.name, "m")
+            if g.rotation == "free":
+                avail[f"theta_{g.name}"] = Coordinate(f"theta_{g.name}", "theta", g.name, "rad")
+        return [avail[n] for n in self.coordinate_order]
+
+    def prescribed_rotations(self) -> list[str]:
+        return [g.name for g in self.gears.values() if g.rotation == "prescribed"]
+
+    @property
+    def input_gear(self) -> str:
+        return self.boundary["motor"].gear
+
+    def speed_ratios(self) -> dict[str, Fraction]:
+        """Nominal speed of every gear / input speed, exact, from tooth counts."""
+        return _speed_ratios(self)
+
+    def mesh_order(self, mesh: str) -> Fraction:
+        """Mesh frequency / input shaft frequency (teeth * speed ratio of the pinion)."""
+        m = self.meshes[mesh]
+        return self.gears[m.pinion].teeth * self.speed_ratios()[m.pinion]
+
+    def common_period_input_revolutions(self) -> Fraction:
+        """Smallest number of input revolutions after which every mesh is back in phase."""
+        orders = [self.mesh_order(m) for m in self.meshes]  # mesh cycles per input revolution
+        # period of mesh j in input revolutions = 1/order_j = d_j/n_j; lcm of fractions
+        num, den = 1, 0
+        for o in orders:
+            a, b = o.denominator, o.numerator  # 1/o = a/b
+            num = num * a // math.gcd(num, a)
+            den = math.gcd(den, b)
+        return Fraction(num, den)
+
+    def mesh_frequency(self, mesh: str, input_speed: float) -> float:
+        """Mesh frequency in Hz at an input speed in rad/s."""
+        return float(self.mesh_order(mesh)) * input_speed / (2.0 * math.pi)
+
+    def parameters(self) -> list[Parameter]:
+        return model_parameters(self)
+
+    def parameter_vector(self) -> tuple[list[str], list[float]]:
+        ps = self.parameters()
+        return [p.name for p in ps], [p.value for p in ps]
+
+    def inputs(self) -> list[Parameter]:
+        """Named external inputs (prescribed rotation deviations, applied torques); value 0."""
+        return model_inputs(self)

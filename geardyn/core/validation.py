@@ -1,0 +1,366 @@
+"""One-pass validation of a parsed model file: every problem collected, reported once."""
+from __future__ import annotations
+
+import math
+
+from . import reproducible
+from .checks import Checker, _one_of, _path
+from .damping import rayleigh_coefficients
+from .kinematics import contact_ratio, speed_ratios
+from .mesh_laws import MeshLawParser
+from .model import (FORMAT_VERSION, MIN_TEETH, Bearing, Boundary, Gear, GearTrain, Material, Mesh, ProportionalDamping,
+                    Shaft)
+from .names import clashes, name_error, name_problem
+from .reproducible import canonical_hash
+
+
+_GEAR_KEYS = {
+    "teeth", "module", "face_width", "pressure_angle", "addendum_coefficient",
+    "dedendum_coefficient", "profile_shift", "mass", "inertia", "rotation",
+}
+_GEAR_OPTIONAL_KEYS = {"bore"}  # bore diameter; without it core.gear_body derives one
+_BEARING_KEYS = {"gear", "stiffness", "damping_ratio", "damping"}
+_MESH_KEYS = {"pinion", "gear", "line_of_action", "stiffness", "damping_ratio", "damping", "transmission_error"}
+_SHAFT_KEYS = {
+    "gears", "material", "diameter", "bore", "length", "lateral_stiffness_multiplier",
+    "torsional_stiffness_multiplier", "lateral_damping_ratio", "torsional_damping_ratio",
+    "lateral_damping", "torsional_damping",
+}
+_MATERIAL_KEYS = {"youngs_modulus", "poisson_ratio", "density"}
+_BOUNDARY_KEYS = {"gear", "rotation", "inertia"}
+_TOP_KEYS = {"model", "materials", "gears", "bearings", "meshes", "shafts", "boundary", "damping"}
+_MODEL_KEYS = {"name", "title", "format", "coordinate_order"}
+
+
+def derived_identifier_clashes(train: GearTrain) -> list[tuple[str, list[str]]]:
+    """Identifiers the derivation builds from the names (SymPy symbols, emitted variables, element names)
+    that coincide, or that shadow a name of the emitted module.  Each clash: (identifier, [origins])."""
+    sym = [("t", "time"), ("w_in", "input speed")]
+    for c in train.coordinates():
+        src = f"gears.{c.gear}"
+        sym += [(c.name, src), (f"{c.name}_d", f"{src} (rate of {c.name})"), (f"{c.name}_dd", f"{src} (acceleration of {c.name})")]
+    for pp in [*train.parameters(), *train.inputs()]:
+        sym.append((pp.name, f"parameter {pp.name} ({pp.description})"))
+    out = [c for c in clashes(sym) if c[0] not in ("t", "w_in") or len(c[1]) > 1]
+    els = [(b, f"bearings.{b}") for b in train.bearings] + [(m, f"meshes.{m}") for m in train.meshes]
+    for s in train.shafts:
+        els += [(f"{s}_lateral", f"shafts.{s} (element {s}_lateral)"), (f"{s}_torsion", f"shafts.{s} (element {s}_torsion)")]
+    by: dict[str, list[str]] = {}
+    for e, o in els:
+        by.setdefault(e, []).append(o)
+    out += [(e, o) for e, o in by.items() if len(o) > 1]
+    return out
+
+
+class Validator(Checker, MeshLawParser):
+    """Builds a :class:`GearTrain` from a parsed model file, collecting every problem."""
+
+    # -- the model -----------------------------------------------------
+    def build(self, d: dict) -> GearTrain | None:
+        self.raw_materials = d.get("materials") if isinstance(d.get("materials"), dict) else {}
+        if not self.keys(d, _TOP_KEYS, _TOP_KEYS - {"shafts", "bearings", "damping"}, "(top level)"):
+            return None
+        mt = d.get("model", {})
+        name, title, order = "model", "", None
+        if self.keys(mt, _MODEL_KEYS, {"name", "format"}, "model"):
+            name = mt.get("name", "model")
+            pr = name_problem(name, "model.name", example='name = "two_stage"', path_name=True)
+            if pr is not None:
+                self.problems.append(pr)
+                name = "model"
+            title = str(mt.get("title", ""))
+            if "format" in mt and mt["format"] != FORMAT_VERSION:
+                self.add("model.format", mt["format"], "unsupported format version", f"set format = {FORMAT_VERSION}")
+            order = mt.get("coordinate_order")
+
+        materials = {}
+        for mname, m in (d.get("materials") or {}).items():
+            w, named = self.name("materials", mname)
+            if not self.keys(m, _MATERIAL_KEYS, _MATERIAL_KEYS, w):
+                continue
+            E = self.qty(m, "youngs_modulus", "modulus", w)
+            nu = self.number(m, "poisson_ratio", w, lo=0.0, hi=0.5, hi_open=True, what="Poisson ratio")
+            rho = self.qty(m, "density", "density", w)
+            if named and None not in (E, nu, rho):
+                materials[mname] = Material(mname, E, nu, rho)
+
+        gears = {}
+        for gname, g in (d.get("gears") or {}).items():
+            w, named = self.name("gears", gname)
+            if not self.keys(g, _GEAR_KEYS | _GEAR_OPTIONAL_KEYS, _GEAR_KEYS, w):
+                continue
+            z = g.get("teeth")
+            zok = True
+            if isinstance(z, bool) or not isinstance(z, int):
+                if "teeth" in g:
+                    self.add(f"{w}.teeth", z, "a tooth count must be an integer", "give a whole number of teeth, e.g. 36")
+                zok = False
+            elif z < MIN_TEETH:
+                self.add(f"{w}.teeth", z, f"too few teeth (minimum {MIN_TEETH})", f"use at least {MIN_TEETH} teeth (17 avoid undercut at 20 deg)")
+                zok = False
+            mod = self.qty(g, "module", "length", w)
+            b = self.qty(g, "face_width", "length", w)
+            alpha = self.qty(g, "pressure_angle", "angle", w)
+            if alpha is not None and not (0.0 < alpha < math.radians(45.0)):
+                self.add(f"{w}.pressure_angle", g["pressure_angle"], "must lie in (0 deg, 45 deg)", "e.g. \"20 deg\"")
+                alpha = None
+            ha = self.number(g, "addendum_coefficient", w, lo=0.0, lo_open=True, hi=2.0)
+            hf = self.number(g, "dedendum_coefficient", w, lo=0.0, lo_open=True, hi=2.5)
+            x = self.number(g, "profile_shift", w, lo=-1.0, hi=1.0)
+            mass = self.qty(g, "mass", "mass", w)
+            J = self.qty(g, "inertia", "inertia", w)
+            rot = g.get("rotation")
+            if "rotation" in g and rot not in ("free", "prescribed"):
+                self.add(f"{w}.rotation", rot, "must be \"free\" or \"prescribed\"", "write rotation = \"free\" or \"prescribed\"")
+                rot = None
+            bore, bore_ok = self._gear_bore(g, w, mod, z if zok else None, hf, x)
+            if named and zok and bore_ok and None not in (mod, b, alpha, ha, hf, x, mass, J, rot):
+                gears[gname] = Gear(gname, z, mod, b, alpha, ha, hf, x, mass, J, rot, bore=bore)
+        if not (d.get("gears") or {}):
+            self.add("gears", "(none)", "a model needs gears", "add [gears.NAME] tables")
+
+        bearings = {}
+        for bname, bt in (d.get("bearings") or {}).items():
+            w, named = self.name("bearings", bname)
+            if not self.keys(bt, _BEARING_KEYS, {"gear", "stiffness"}, w):
+                continue
+            gref = self.ref(bt.get("gear"), f"{w}.gear")
+            if gref is not None and gref not in (d.get("gears") or {}):
+                self.add(f"{w}.gear", gref, "no such gear", _one_of(d.get("gears"), "gear"))
+            k = self.qty(bt, "stiffness", "stiffness", w)
+            dmp = self.damping(bt, w, "damping_ratio", "damping")
+            if named and gref in gears and None not in (k, dmp):
+                bearings[bname] = Bearing(bname, gref, k, dmp)
+
+        meshes = {}
+        for mname, mt_ in (d.get("meshes") or {}).items():
+            w, named = self.name("meshes", mname)
+            if not self.keys(mt_, _MESH_KEYS, {"pinion", "gear", "line_of_action", "stiffness", "transmission_error"}, w):
+                continue
+            pin, gr = self.ref(mt_.get("pinion"), f"{w}.pinion"), self.ref(mt_.get("gear"), f"{w}.gear")
+            for role, ref in (("pinion", pin), ("gear", gr)):
+                if ref is not None and ref not in (d.get("gears") or {}):
+                    self.add(f"{w}.{role}", ref, "no such gear", _one_of(d.get("gears"), "gear"))
+            if pin is not None and pin == gr:
+                self.add(f"{w}.gear", gr, "a gear cannot mesh with itself", "name two different gears")
+            s = mt_.get("line_of_action")
+            if "line_of_action" in mt_ and (isinstance(s, bool) or s not in (1, -1)):
+                self.add(f"{w}.line_of_action", s, "must be +1 or -1 (sense of the line of action relative to +Y)", "write line_of_action = 1 or -1")
+                s = None
+            law_raw = mt_.get("stiffness")
+            te = None
+            if "transmission_error" in mt_:
+                tt = mt_["transmission_error"]
+                if self.keys(tt, {"harmonics"}, {"harmonics"}, f"{w}.transmission_error"):
+                    te = self.harmonics(tt.get("harmonics", []), f"{w}.transmission_error.harmonics", "sin", kind="small_length")
+            dmp = self.damping(mt_, w, "damping_ratio", "damping")
+            law = None
+            if not (pin in gears and gr in gears) and "stiffness" in mt_:
+                self._mesh_law(law_raw, f"{w}.stiffness", None, None, None, materials)  # syntax problems only
+            if pin in gears and gr in gears and None not in (s, te, dmp) and "stiffness" in mt_:
+                gp, gg = gears[pin], gears[gr]
+                ok = True
+                if not math.isclose(gp.module, gg.module, rel_tol=1e-12):
+                    self.add(f"{w}", f"{pin}: {gp.module*1e3:g} mm, {gr}: {gg.module*1e3:g} mm",
+                             "meshing gears have different modules", "give both gears the same module")
+                    ok = False
+                if not math.isclose(gp.pressure_angle, gg.pressure_angle, rel_tol=1e-12):
+                    self.add(f"{w}", f"{pin}: {math.degrees(gp.pressure_angle):g} deg, {gr}: {math.degrees(gg.pressure_angle):g} deg",
+                             "meshing gears have different pressure angles", "give both gears the same pressure angle")
+                    ok = False
+                if ok:
+                    eps = contact_ratio(gp, gg)
+                    if not (eps >= 1.0):
+                        self.add(f"{w}", f"contact ratio {eps:.3f}",
+                                 "transverse contact ratio below 1: the teeth lose contact every mesh cycle",
+                                 "increase the addendum coefficients or the tooth counts")
+                        ok = False
+                law = self._mesh_law(law_raw, f"{w}.stiffness", gp if ok else None, gg if ok else None,
+                                     eps if ok else None, materials)
+                if named and ok and law is not None:
+                    meshes[mname] = Mesh(mname, pin, gr, int(s), law, dmp, te, eps)
+
+        shafts = {}
+        for sname, st in (d.get("shafts") or {}).items():
+            w, named = self.name("shafts", sname)
+            req = {"gears", "material", "diameter", "bore", "length", "lateral_stiffness_multiplier", "torsional_stiffness_multiplier"}
+            if not self.keys(st, _SHAFT_KEYS, req, w):
+                continue
+            gs = st.get("gears")
+            if "gears" in st and (not isinstance(gs, list) or len(gs) != 2 or gs[0] == gs[1]):
+                self.add(f"{w}.gears", gs, "must list exactly two different gears", "write gears = [\"G1\", \"P2\"]")
+                gs = None
+            elif gs is not None:
+                for gname in [self.ref(g, f"{w}.gears") for g in gs]:
+                    if gname is None:
+                        gs = None
+                    elif gname not in (d.get("gears") or {}):
+                        self.add(f"{w}.gears", gname, "no such gear", _one_of(d.get("gears"), "gear"))
+                        gs = None
+            mat = self.ref(st.get("material"), f"{w}.material")
+            if mat is not None and mat not in materials:
+                if mat not in (d.get("materials") or {}):  # a defined but invalid material is reported already
+                    self.add(f"{w}.material", mat, "no such material",
+                             f"define [materials.{mat}]" + (f" or {_one_of(materials, 'material')}" if materials else ""))
+                mat = None
+            dia = self.qty(st, "diameter", "length", w)
+            bore = self.qty(st, "bore", "length", w, allow_zero=True)
+            L = self.qty(st, "length", "length", w)
+            if dia is not None and bore is not None and bore >= dia:
+                self.add(f"{w}.bore", st["bore"], f"bore must be smaller than the diameter {st['diameter']}", "reduce the bore")
+                bore = None
+            sl = self.number(st, "lateral_stiffness_multiplier", w, lo=0.0, lo_open=True)
+            stor = self.number(st, "torsional_stiffness_multiplier", w, lo=0.0, lo_open=True)
+            dl = self.damping(st, w, "lateral_damping_ratio", "lateral_damping")
+            dt = self.damping(st, w, "torsional_damping_ratio", "torsional_damping", kind="torsional_damping")
+            if named and gs is not None and all(g in gears for g in gs) and None not in (mat, dia, bore, L, sl, stor, dl, dt):
+                shafts[sname] = Shaft(sname, (gs[0], gs[1]), materials[mat], dia, bore, L, sl, stor, dl, dt)
+
+        boundary = {}
+        bt = d.get("boundary") or {}
+        for role in sorted(set(bt) - {"motor", "load"}, key=str):
+            self.add(_path("boundary", role), bt[role], "unknown boundary", "use [boundary.motor] and [boundary.load]")
+        if "motor" not in bt:
+            self.add("boundary.motor", "(missing)", "the motor boundary defines the input speed", "add [boundary.motor] with gear and rotation")
+        for role in ("motor", "load"):
+            if role not in bt:
+                continue
+            b = bt[role]
+            w = f"boundary.{role}"
+            if not self.keys(b, _BOUNDARY_KEYS, {"gear", "rotation"}, w):
+                continue
+            gref, rot = self.ref(b.get("gear"), f"{w}.gear"), self.ref(b.get("rotation"), f"{w}.rotation")
+            if gref is None:
+                continue
+            if gref not in (d.get("gears") or {}):
+                self.add(f"{w}.gear", gref, "no such gear", _one_of(d.get("gears"), "gear"))
+                continue
+            if rot not in ("free", "prescribed"):
+                self.add(f"{w}.rotation", rot, "must be \"free\" or \"prescribed\"", "write rotation = \"prescribed\" or \"free\"")
+                continue
+            J = 0.0
+            if rot == "free":
+                if "inertia" not in b:
+                    self.add(f"{w}.inertia", "(missing)", f"a free {role} rotation needs the {role} inertia",
+                             f"add inertia = \"... kg*m^2\" (rigidly added to {gref}; write \"0 kg*m^2\" for none)")
+                    continue
+                J = self.qty(b, "inertia", "inertia", w, allow_zero=True)
+                if J is None:
+                    continue
+            elif "inertia" in b:
+                self.add(f"{w}.inertia", b["inertia"], "a prescribed rotation takes no inertia (its motion is imposed)", "remove inertia or set rotation = \"free\"")
+                continue
+            if gref in gears and gears[gref].rotation != rot:
+                self.add(f"{w}.rotation", rot,
+                         f"gear {gref} declares rotation = \"{gears[gref].rotation}\": the rotation would be both prescribed and free",
+                         f"make gears.{gref}.rotation and {w}.rotation agree")
+                continue
+            boundary[role] = Boundary(role, gref, rot, J)
+        if "motor" in boundary and "load" in boundary and boundary["motor"].gear == boundary["load"].gear:
+            self.add("boundary.load.gear", boundary["load"].gear, "motor and load act on the same gear", "put the load on the output gear")
+        held = {b.gear for b in boundary.values() if b.rotation == "prescribed"}
+        for g in gears.values():
+            if g.rotation == "prescribed" and g.name not in held:
+                self.add(f"gears.{g.name}.rotation", "prescribed",
+                         "no boundary condition prescribes this rotation", f"add a [boundary.*] with gear = \"{g.name}\" and rotation = \"prescribed\", or make it free")
+
+        # connectivity and kinematics
+        gnames = [g for g in (d.get("gears") or {}) if name_error(g) is None]
+        if gears and len(gears) == len(gnames):
+            adj = {g: set() for g in gnames}
+            for m in meshes.values():
+                adj[m.pinion].add(m.gear); adj[m.gear].add(m.pinion)
+            for s in shafts.values():
+                adj[s.gears[0]].add(s.gears[1]); adj[s.gears[1]].add(s.gears[0])
+            seen, stack = {gnames[0]}, [gnames[0]]
+            while stack:
+                for n in adj[stack.pop()]:
+                    if n not in seen:
+                        seen.add(n); stack.append(n)
+            cut = [g for g in gnames if g not in seen]
+            if cut and len(meshes) == len((d.get("meshes") or {})) and len(shafts) == len((d.get("shafts") or {})):
+                self.add("gears", cut, f"disconnected from {gnames[0]}: no mesh or shaft joins them to the train",
+                         "add the missing mesh or shaft, or remove the gears")
+            for g in gnames:
+                if not any(g in (m.pinion, m.gear) for m in meshes.values()) and len(meshes) == len((d.get("meshes") or {})):
+                    self.add(f"gears.{g}", "(no mesh)", "gear takes part in no mesh", "add a [meshes.*] entry for it or remove it")
+
+        # coordinates
+        avail = []
+        for g in gears.values():
+            avail.append(f"y_{g.name}")
+            if g.rotation == "free":
+                avail.append(f"theta_{g.name}")
+        if order is None:
+            order = avail
+        elif not isinstance(order, list) or not all(isinstance(o, str) for o in order) or sorted(order) != sorted(avail):
+            if len(gears) == len(gnames):
+                self.add("model.coordinate_order", order, f"must be a permutation of the free coordinates {avail}",
+                         "list each free coordinate exactly once, or remove coordinate_order")
+            order = avail
+
+        prop = self._proportional(d.get("damping"))
+        if self.problems:
+            return None
+        train = GearTrain(name, title, materials, gears, bearings, meshes, shafts, boundary,
+                          tuple(order), prop, canonical_hash(d), self.source, d)
+        try:
+            speed_ratios(train)
+        except ValueError as exc:
+            self.add("meshes", "(kinematics)", str(exc), "check the mesh and shaft connections")
+            return None
+        for ident, origins in derived_identifier_clashes(train):
+            if len(origins) > 1:
+                self.add(" and ".join(origins), ident, "these names produce the same derived identifier",
+                         "rename one of them (the derivation builds y_<gear>, y_<gear>_d, kb_<bearing>, <shaft>_lateral, ...)")
+            else:
+                self.add(origins[0], ident, "this derived identifier is a name the generated code uses itself", "rename it")
+        if self.problems:
+            return None
+        return train
+
+    def _proportional(self, dt) -> ProportionalDamping | None:
+        """[damping.proportional]: ratios = [z1, z2] at frequencies = ["f1 Hz", "f2 Hz"]."""
+        if dt is None:
+            return None
+        if not self.keys(dt, {"proportional"}, {"proportional"}, "damping"):
+            return None
+        w = "damping.proportional"
+        pt = dt["proportional"]
+        if not self.keys(pt, {"ratios", "frequencies"}, {"ratios", "frequencies"}, w):
+            return None
+        zs, fs = pt.get("ratios"), pt.get("frequencies")
+        if not (isinstance(zs, list) and len(zs) == 2 and isinstance(fs, list) and len(fs) == 2):
+            self.add(w, pt, "needs two target ratios at two frequencies",
+                     "write ratios = [0.02, 0.02] and frequencies = [\"900 Hz\", \"19000 Hz\"] (see geardyn modes)")
+            return None
+        z = [self.number({"r": v}, "r", f"{w}.ratios[{i}]", lo=0.0, hi=1.0, hi_open=True, what="damping ratio")
+             for i, v in enumerate(zs)]
+        f = [self.qty({"f": v}, "f", "frequency", f"{w}.frequencies[{i}]") for i, v in enumerate(fs)]
+        if None in z or None in f:
+            return None
+        if f[0] == f[1]:
+            self.add(f"{w}.frequencies", fs, "the two frequencies must differ", "give two distinct frequencies")
+            return None
+        a, b = (reproducible.round_model_constant(c)
+                for c in rayleigh_coefficients(2 * math.pi * f[0], z[0], 2 * math.pi * f[1], z[1]))
+        if a < 0 or b < 0:
+            self.add(w, pt, f"these targets need a negative coefficient (alpha = {a:.3g} 1/s, beta = {b:.3g} s)",
+                     "raise the ratio at the higher frequency or lower the one at the lower frequency")
+            return None
+        return ProportionalDamping(a, b, (z[0], z[1]), (f[0], f[1]))
+
+    def _gear_bore(self, g, w, module, teeth, hf, x):
+        """Optional ``bore`` of a gear (diameter, like a shaft's bore): (value or None, ok)."""
+        if "bore" not in g:
+            return None, True
+        d = self.qty(g, "bore", "length", w)
+        if d is None:
+            return None, False
+        if None not in (module, teeth, hf, x):
+            rf = module * (0.5 * teeth - (hf - x))
+            if 0.5 * d >= rf:
+                self.add(f"{w}.bore", g["bore"], f"the bore radius {0.5 * d * 1e3:.4g} mm is not inside the root "
+                         f"radius {rf * 1e3:.4g} mm", f"give a bore diameter below {2e3 * rf:.4g} mm")
+                return None, False
+        return d, True
