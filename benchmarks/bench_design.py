@@ -15,8 +15,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from geardyn.runtime import design as D
 from geardyn.runtime.generated_model import load_generated
 
@@ -48,7 +46,8 @@ def main(names=None):
                      "grid_best": ver["grid_best"], "grid_s": ver["grid_wall_time_s"],
                      "ratio": ver["grid_wall_time_s"] / t_solve, "kkt": res.kkt["stationarity"]})
         print(f"{name}: done in {t_solve:.2f} s", file=sys.stderr)
-    print("| problem | NLP wall time (s) | Ipopt iterations (all starts) | starts | optimum | nominal | grid reaching optimum within 0.1 % | grid best | grid wall time (s) | grid / NLP | KKT stationarity |")
+    print("| problem | NLP wall time (s) | Ipopt iterations (all starts) | starts | optimum | nominal | "
+          "grid reaching optimum within 0.1 % | grid best | grid wall time (s) | grid / NLP | KKT stationarity |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['problem']} | {r['solve_s']:.2f} | {r['iterations']} | {r['starts']} | {r['objective']:.6g} | "

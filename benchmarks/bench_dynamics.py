@@ -21,7 +21,6 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
-import math
 import resource
 import time
 import tracemalloc
@@ -50,9 +49,10 @@ def numpy_rhs(gm, w, load):
     cm = np.array(gm.functions["el_damping"](p)).ravel()[idx]
     bs = np.array([B[i] for i in idx])
     u = load.u
-    d_u = np.array(gm.functions["elements"](0.0, np.zeros(2 * n), gm.p(dict({k: 0.0 for k in gm.parameter_names if k.startswith("e")})), w, u)[0]).ravel()[idx]
+    p_no_te = gm.p(dict({k: 0.0 for k in gm.parameter_names if k.startswith("e")}))
+    d_u = np.array(gm.functions["elements"](0.0, np.zeros(2 * n), p_no_te, w, u)[0]).ravel()[idx]
     laws = []
-    for j, m in enumerate(gm.meshes):
+    for m in gm.meshes:
         ms = gm.train.meshes[m]
         o = float(gm.train.mesh_order(m))
         kh = [(h.order, p[gm.index(f"dk{h.order}_{m}")], p[gm.index(f"pk{h.order}_{m}")], h.trig) for h in ms.stiffness.harmonics]
@@ -97,7 +97,9 @@ def main():
     args = ap.parse_args()
     gm = load_generated("two_stage")
     load = static_load(gm)
-    t0 = time.perf_counter(); Engine.get(gm); t_compile = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    Engine.get(gm)
+    t_compile = time.perf_counter() - t0
     w = 120.0
     t0 = time.perf_counter()
     load_w = periodic_steady_state(gm, w, load, with_response=False).load  # the mean-load wind-up at w
@@ -152,16 +154,19 @@ def main():
     coef = np.linalg.lstsq(A, np.array(t_rk45_sub), rcond=None)[0]
     t_rk45_sweep = float(np.sum(coef[0] + coef[1] / sw.speeds))
     print("## geardyn dynamic-response benchmark (model two_stage, 2-core machine)\n")
-    print(f"compiled RK4 engine: {Engine.get(gm).backend}; compile/load {t_compile:.2f} s (cached in the user cache dir after the first run)\n")
+    print(f"compiled RK4 engine: {Engine.get(gm).backend}; compile/load {t_compile:.2f} s "
+          "(cached in the user cache dir after the first run)\n")
     print("| task | method | time | vs RK45 | peak dynamic mesh force: rel. deviation from geardyn | ")
     print("|---|---|---|---|---|")
     print(f"mean-load wind-up solved at {w:g} rad/s in {t_wind * 1e3:.0f} ms (monodromy + 3 one-period traces)\n")
-    print(f"| 270 stage-1 mesh periods (3 common periods) at 120 rad/s ({len(r.t) - 1} steps) | geardyn compiled RK4 | {t_rk4 * 1e3:.1f} ms | "
+    print(f"| 270 stage-1 mesh periods (3 common periods) at 120 rad/s ({len(r.t) - 1} steps) | geardyn compiled RK4 | "
+          f"{t_rk4 * 1e3:.1f} ms | "
           f"{res['RK45'][0] / t_rk4:.0f}x faster | - |")
     for meth in ("RK45", "LSODA"):
         el, ag, agd, nfev = res[meth]
         print(f"| same | scipy {meth} (rtol 1e-6, {nfev} RHS calls) | {el:.2f} s | {res['RK45'][0] / el:.2f}x | "
-              + ", ".join(f"{m}: {v:.1e}" for m, v in ag.items()) + " (max |dF|/p-p: " + ", ".join(f"{v:.1e}" for v in agd.values()) + ") |")
+              + ", ".join(f"{m}: {v:.1e}" for m, v in ag.items())
+              + " (max |dF|/p-p: " + ", ".join(f"{v:.1e}" for v in agd.values()) + ") |")
     print(f"| 300-speed sweep 10-300 rad/s, periodic steady state (tol 1e-5) | geardyn ({sw.workers} workers) | {t_sweep:.2f} s | "
           f"{t_rk45_sweep / t_sweep:.0f}x faster | vs monodromy: max {max(dev_mono):.1e} |")
     print(f"| same (estimated from {len(sub)} speeds, one common period each from the steady state) | scipy RK45 | "

@@ -10,8 +10,8 @@ import types
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .emitted_code import audit_module
 from .errors import EmittedCodeError, ModelError, Problem, StaleModelError
@@ -30,7 +30,35 @@ MANIFEST = "manifest.json"
 
 @dataclass
 class GeneratedModel:
-    """The emitted CasADi functions of one model, with its parameter vector."""
+    """The emitted CasADi functions of one model, with its parameter vector.
+
+    Build it with :func:`load_generated`, which checks the manifest first.  Matrices are in SI
+    units, in the order of ``coordinates`` (rows) and ``parameter_names`` (parameter vectors).
+
+    Attributes
+    ----------
+    train : GearTrain
+        The model it was derived from.
+    directory : Path
+        ``generated/<model name>/``.
+    manifest : dict
+        The parsed ``manifest.json`` (derivation inputs and file hashes).
+    functions : dict of str to casadi.Function
+        ``M(p)``, ``C(p)``, ``K(t, p, w_in)``, ``K_mean(p)``, ``P(t, p, w_in, u)``,
+        ``xdot(t, x, p, w_in, u)``, ``elements(t, x, p, w_in, u)``, ``B(p)``, ``dK_dp(p)``, ...
+    coordinates, coordinate_units : list of str
+        Generalised coordinates and their units (``m`` or ``rad``).
+    parameter_names, parameter_units : list of str
+        The parameter vector's entries and their SI units.
+    input_names, input_units : list of str
+        Prescribed boundary motions (``u_P1``, ``ud_P1``, ...) and their units.
+    elements : list of tuple of str
+        ``(name, kind, deflection unit, stiffness unit)`` of every elastic element.
+    meshes : list of str
+        Mesh names.
+    p_nominal : numpy.ndarray
+        The model file's parameter values (SI).
+    """
 
     train: GearTrain
     directory: Path
@@ -48,10 +76,27 @@ class GeneratedModel:
 
     @property
     def n(self) -> int:
+        """Number of degrees of freedom."""
         return len(self.coordinates)
 
     def p(self, overrides: dict[str, float] | None = None) -> np.ndarray:
-        """The nominal parameter vector, with named overrides (SI values)."""
+        """The nominal parameter vector, with named overrides.
+
+        Parameters
+        ----------
+        overrides : dict of str to float, optional
+            Parameter name -> value (SI unit of ``parameter_units``).
+
+        Returns
+        -------
+        numpy.ndarray
+            A new vector; the nominal one is not changed.
+
+        Raises
+        ------
+        ModelError
+            For a name that is not a parameter of the model.
+        """
         v = self.p_nominal.copy()
         if overrides:
             bad = [k for k in overrides if k not in self.parameter_names]
@@ -63,33 +108,42 @@ class GeneratedModel:
         return v
 
     def index(self, name: str) -> int:
+        """Position of parameter ``name`` in the parameter vector."""
         return self.parameter_names.index(name)
 
     # ---- numeric evaluation helpers ---------------------------------
-    def M(self, p=None) -> np.ndarray:
+    # p: a parameter vector (default: p_nominal); its shape is checked (ModelError otherwise).
+    def M(self, p: ArrayLike | None = None) -> np.ndarray:
+        """Mass matrix (n, n), SI units."""
         return np.array(self.functions["M"](self._p(p)))
 
-    def C(self, p=None) -> np.ndarray:
+    def C(self, p: ArrayLike | None = None) -> np.ndarray:
+        """Damping matrix (n, n), SI units."""
         return np.array(self.functions["C"](self._p(p)))
 
-    def K_mean(self, p=None) -> np.ndarray:
+    def K_mean(self, p: ArrayLike | None = None) -> np.ndarray:
+        """Stiffness matrix (n, n) with every mesh stiffness at its mean, SI units."""
         return np.array(self.functions["K_mean"](self._p(p)))
 
-    def K(self, t: float, w_in: float, p=None) -> np.ndarray:
+    def K(self, t: float, w_in: float, p: ArrayLike | None = None) -> np.ndarray:
+        """Time-varying stiffness matrix (n, n) at time ``t`` (s) and input speed ``w_in`` (rad/s)."""
         return np.array(self.functions["K"](t, self._p(p), w_in))
 
-    def B(self, p=None) -> np.ndarray:
+    def B(self, p: ArrayLike | None = None) -> np.ndarray:
+        """Element deflection matrix (n_elements, n): element deflections = B q."""
         return np.array(self.functions["B"](self._p(p)))
 
-    def element_stiffness_mean(self, p=None) -> np.ndarray:
+    def element_stiffness_mean(self, p: ArrayLike | None = None) -> np.ndarray:
+        """Mean stiffness of every element (order of ``elements``), in its stiffness unit."""
         return np.array(self.functions["el_stiffness_mean"](self._p(p))).ravel()
 
-    def dK_dp(self, p=None) -> np.ndarray:
+    def dK_dp(self, p: ArrayLike | None = None) -> np.ndarray:
         """(n, n, n_p) array of dK_mean/dp_k."""
         J = np.array(self.functions["dK_dp"](self._p(p)))
         return J.reshape(self.n, self.n, -1, order="F")
 
-    def dM_dp(self, p=None) -> np.ndarray:
+    def dM_dp(self, p: ArrayLike | None = None) -> np.ndarray:
+        """(n, n, n_p) array of dM/dp_k."""
         J = np.array(self.functions["dM_dp"](self._p(p)))
         return J.reshape(self.n, self.n, -1, order="F")
 
@@ -104,12 +158,39 @@ class GeneratedModel:
 
 
 def model_dir(train: GearTrain, generated_root: Path | None = None) -> Path:
-    """``<root>/<model name>/`` with the root of :func:`~geardyn.runtime.provenance.generated_root_for`."""
+    """``<root>/<model name>/`` with the root of :func:`~geardyn.runtime.provenance.generated_root_for`.
+
+    Parameters
+    ----------
+    train : GearTrain
+        The loaded model.
+    generated_root : Path, optional
+        The ``--generated`` folder, if one was given.
+
+    Returns
+    -------
+    Path
+        The model's folder of generated files (it need not exist).
+    """
     return generated_root_for(train, generated_root) / train.name
 
 
 def staleness(train: GearTrain, directory: Path) -> list[str]:
-    """Reasons why directory does not hold a fresh derivation of train (empty = fresh)."""
+    """Reasons why directory does not hold a fresh derivation of train.
+
+    Parameters
+    ----------
+    train : GearTrain
+        The loaded model.
+    directory : Path
+        Its folder of generated files (:func:`model_dir`).
+
+    Returns
+    -------
+    list of str
+        One sentence per reason (model file, derivation code or tool version changed, a file
+        missing or edited); empty when the folder is fresh.
+    """
     man_path = directory / MANIFEST
     if not man_path.is_file():
         return [f"no generated model in {directory}"]
@@ -161,8 +242,31 @@ def _exec_verified(path: Path, manifest: dict, module_name: str) -> types.Module
     return mod
 
 
-def load_generated(model=None, generated_root: Path | None = None) -> GeneratedModel:
-    """Load the generated functions for a model; raise StaleModelError if not fresh."""
+def load_generated(model: GearTrain | str | Path | None = None, generated_root: Path | None = None) -> GeneratedModel:
+    """Load the generated functions for a model, after checking that they are fresh and untampered.
+
+    Parameters
+    ----------
+    model : GearTrain, str or Path, optional
+        A loaded model, a built-in model's name or a model file (default: the built-in
+        default model, as :func:`~geardyn.runtime.model.load_model` resolves it).
+    generated_root : Path, optional
+        The ``--generated`` folder, if one was given.
+
+    Returns
+    -------
+    GeneratedModel
+
+    Raises
+    ------
+    StaleModelError
+        When the generated files are missing, stale or edited; the message gives the
+        ``geardyn derive`` command that fixes it.
+    EmittedCodeError
+        When the generated module is anything but audited CasADi arithmetic.
+    ModelError
+        When the model has a rigid-body mode (a gear without support).
+    """
     train = model if isinstance(model, GearTrain) else load_model(model)
     d = model_dir(train, generated_root)
     reasons = staleness(train, d)

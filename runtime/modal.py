@@ -37,8 +37,8 @@ class ModalResult:
                 "frequency_Hz": float(self.frequencies_hz[k]),
                 "rigid_body": bool(self.rigid[k]),
                 "dominant_coordinate": self.coordinates[int(np.argmax(ke))],
-                "kinetic_energy_share": {c: float(v) for c, v in zip(self.coordinates, ke)},
-                "strain_energy_share": {e: float(v) for e, v in zip(self.elements, se)},
+                "kinetic_energy_share": {c: float(v) for c, v in zip(self.coordinates, ke, strict=True)},
+                "strain_energy_share": {e: float(v) for e, v in zip(self.elements, se, strict=True)},
             })
         return rows
 
@@ -168,7 +168,8 @@ def shaft_multiplier_params(model: GeneratedModel, s: float, shaft: str | None =
     p = model._p(p).copy()
     shafts = [shaft] if shaft else list(model.train.shafts)
     if not shafts:
-        raise ModelError([Problem("shafts", "(none)", "the model has no shaft to scale", "use a model with a [shafts.*] table")], model.train.name)
+        raise ModelError([Problem("shafts", "(none)", "the model has no shaft to scale", "use a model with a [shafts.*] table")],
+                         model.train.name)
     for sh in shafts:
         if f"slat_{sh}" not in model.parameter_names:
             raise ModelError([Problem("shaft", sh, "no such shaft", f"use one of: {', '.join(model.train.shafts)}")], model.train.name)

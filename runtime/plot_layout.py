@@ -13,8 +13,17 @@ readable whatever the figure size or layout engine does afterwards:
 """
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 from matplotlib.artist import Artist
+
+if TYPE_CHECKING:  # annotations only
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.text import Annotation
 
 MERGE_RELATIVE = 0.02  # peaks closer than 2 % in speed share one label (about 1 % of a 10-300 rad/s axis)
 
@@ -46,7 +55,18 @@ def group_peaks(critical: list[dict], merge_relative: float = MERGE_RELATIVE) ->
 
 
 def group_description(group: list[dict]) -> str:
-    """One line for the peak table: speed (range) in rad/s, attribution(s), meshes."""
+    """One line for the peak table: speed (range) in rad/s, attribution(s), meshes.
+
+    Parameters
+    ----------
+    group : list of dict
+        One group of :func:`group_peaks`.
+
+    Returns
+    -------
+    str
+        E.g. ``"85 rad/s: mode 1 (2042 Hz) by 2 x f_S1 [S1]"``.
+    """
     w = [c["speed_rad_s"] for c in group]
     sp = f"{min(w):.0f}" if round(min(w)) == round(max(w)) else f"{min(w):.0f}-{max(w):.0f}"
     what = []
@@ -65,12 +85,36 @@ def group_description(group: list[dict]) -> str:
 
 
 def group_attributed(group: list[dict]) -> bool:
-    """True when every peak of the group is attributed to a mode."""
+    """Whether every peak of the group is attributed to a mode.
+
+    Parameters
+    ----------
+    group : list of dict
+        One group of :func:`group_peaks`.
+
+    Returns
+    -------
+    bool
+        True when every peak has a ``mode``.
+    """
     return all(c.get("mode") is not None for c in group)
 
 
-def number_handle(n: int, color="k"):
-    """A legend handle that shows the number ``n`` (the label drawn at the peak)."""
+def number_handle(n: int, color: str = "k") -> Line2D:
+    """A legend handle that shows the number ``n`` (the label drawn at the peak).
+
+    Parameters
+    ----------
+    n : int
+        The group number.
+    color : str
+        Matplotlib colour of the number.
+
+    Returns
+    -------
+    matplotlib.lines.Line2D
+        An invisible line whose marker is the number, for ``ax.legend(handles=...)``.
+    """
     from matplotlib.lines import Line2D
 
     return Line2D([], [], ls="none", marker=f"${n}$", color=color, ms=7 + 3 * (len(str(n)) - 1))
@@ -93,7 +137,8 @@ class NonOverlapping(Artist):
         Require the label to lie inside the axes (default True).
     """
 
-    def __init__(self, annotations, candidates, inside: bool = True):
+    def __init__(self, annotations: Sequence[Annotation], candidates: Sequence[Sequence[tuple[float, float]]],
+                 inside: bool = True) -> None:
         super().__init__()
         self.annotations = list(annotations)
         self.candidates = [list(c) for c in candidates]
@@ -122,7 +167,7 @@ class NonOverlapping(Artist):
             return
         axbox = self.axes.get_window_extent(renderer)
         placed = self._fixed_boxes(renderer)
-        for ann, cands in zip(self.annotations, self.candidates):
+        for ann, cands in zip(self.annotations, self.candidates, strict=True):
             choice = None
             for off in cands:
                 ann.xyann = off
@@ -141,7 +186,22 @@ class NonOverlapping(Artist):
 
 
 def stacked_offsets(step: float = 9.0, rows: int = 8, base: float = 3.0) -> list[tuple[float, float]]:
-    """Candidate offsets (points) above a point, then below it, then beside it."""
+    """Candidate offsets (points) above a point, then below it, then beside it.
+
+    Parameters
+    ----------
+    step : float
+        Spacing (points) between candidates, about one line of text.
+    rows : int
+        Candidates above the point; half as many are tried below it.
+    base : float
+        Gap (points) between the point and the nearest candidate.
+
+    Returns
+    -------
+    list of (float, float)
+        ``(dx, dy)`` offsets in points, in the order to try.
+    """
     up = [(0.0, base + k * step) for k in range(rows)]
     down = [(0.0, -base - (k + 1) * step) for k in range(rows // 2)]
     side = [(s * (k + 1) * step, base) for k in range(3) for s in (1, -1)]
@@ -149,23 +209,46 @@ def stacked_offsets(step: float = 9.0, rows: int = 8, base: float = 3.0) -> list
 
 
 def along_offsets(step: float = 40.0, n: int = 12, dy: float = 1.0) -> list[tuple[float, float]]:
-    """Candidate offsets (points) to the right along a horizontal line."""
+    """Candidate offsets (points) to the right along a horizontal line.
+
+    Parameters
+    ----------
+    step : float
+        Spacing (points) between candidates.
+    n : int
+        Number of candidates.
+    dy : float
+        Vertical offset (points) above the line.
+
+    Returns
+    -------
+    list of (float, float)
+        ``(dx, dy)`` offsets in points, in the order to try.
+    """
     return [(2.0 + k * step, dy) for k in range(n)]
 
 
-def numbered_peaks(ax, groups, ys, fontsize: float = 7):
-    """Number each peak group at its point (x, y) without overlaps; returns the annotations.
+def numbered_peaks(ax: Axes, groups: list[list[dict]], ys: Sequence[float], fontsize: float = 7) -> list[Annotation]:
+    """Number each peak group at its point (x, y) without overlaps.
 
     Parameters
     ----------
     ax : matplotlib.axes.Axes
+        The axes to label.
     groups : list of list of dict
         Output of :func:`group_peaks`.
     ys : sequence of float
-        Height (data units) of the label anchor of each group.
+        Height (data units) of the label anchor of each group; a non-finite height skips the group.
+    fontsize : float
+        Font size (points) of the numbers.
+
+    Returns
+    -------
+    list of matplotlib.text.Annotation
+        The numbers, placed by a :class:`NonOverlapping` added to ``ax``.
     """
     anns = []
-    for n, (g, y) in enumerate(zip(groups, ys), start=1):
+    for n, (g, y) in enumerate(zip(groups, ys, strict=True), start=1):
         if not np.isfinite(y):
             continue
         x = max(g, key=lambda c: c.get("peak_to_peak_N", 0.0))["speed_rad_s"]
@@ -178,12 +261,26 @@ def numbered_peaks(ax, groups, ys, fontsize: float = 7):
     return anns
 
 
-def grow_to_fit(fig, pad: float = 0.08, rounds: int = 3):
+def grow_to_fit(fig: Figure, pad: float = 0.08, rounds: int = 3) -> Figure:
     """Enlarge ``fig`` until everything drawn (texts placed outside the axes included) lies on the canvas.
 
     ``tight_layout`` cannot make room for a text below an axes of fixed aspect ratio; this
     measures the drawn extent (``Figure.get_tightbbox``), grows the figure by the overflow plus
-    ``pad`` inches on each side that overflows and lays it out again.  Returns the figure.
+    ``pad`` inches on each side that overflows and lays it out again.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure, changed in place.
+    pad : float
+        Margin (inches) added on each side that overflowed.
+    rounds : int
+        Maximum number of measure-and-grow rounds.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``.
     """
     for _ in range(rounds):
         fig.canvas.draw()

@@ -17,7 +17,7 @@ def display_shape(result, model, mode: int) -> tuple[np.ndarray, list[str]]:
     """Mode shape for display: rotations as arc length at the base radius (theta * r_b), max |.| = 1."""
     phi = result.shapes[:, mode].copy()
     labels = []
-    for i, (c, u) in enumerate(zip(result.coordinates, result.coordinate_units)):
+    for i, (c, u) in enumerate(zip(result.coordinates, result.coordinate_units, strict=True)):
         if u == "rad":
             g = c.split("_", 1)[1]
             phi[i] *= model.p_nominal[model.index(f"rb_{g}")]
@@ -115,10 +115,10 @@ def plot_strain_energy(result, ax=None, element_kinds: dict | None = None):
     bottom = np.zeros(n)
     x = np.arange(1, n + 1)
     kinds = element_kinds or {}
-    for e, share in zip(result.elements, result.strain_share):
+    for e, share in zip(result.elements, result.strain_share, strict=True):
         ax.bar(x, share, bottom=bottom, label=f"{e} ({kinds[e].replace('_', ' ')})" if e in kinds else e)
         bottom += share
-    ax.set_xticks(x, [f"{k}\n{f:.0f} Hz" for k, f in zip(x, result.frequencies_hz)], fontsize=8)
+    ax.set_xticks(x, [f"{k}\n{f:.0f} Hz" for k, f in zip(x, result.frequencies_hz, strict=True)], fontsize=8)
     ax.set_ylim(0, 1.0)
     ax.set_ylabel("strain-energy share (-)")
     ax.set_xlabel("mode, natural frequency")
@@ -199,14 +199,17 @@ def plot_schematic(train, ax=None):
     stack = [start]
     adj = {g: [] for g in train.gears}
     for m in train.meshes.values():
-        adj[m.pinion].append(m.gear); adj[m.gear].append(m.pinion)
+        adj[m.pinion].append(m.gear)
+        adj[m.gear].append(m.pinion)
     for s in train.shafts.values():
-        adj[s.gears[0]].append(s.gears[1]); adj[s.gears[1]].append(s.gears[0])
+        adj[s.gears[0]].append(s.gears[1])
+        adj[s.gears[1]].append(s.gears[0])
     while stack:
         g = stack.pop(0)
         if g in seen:
             continue
-        seen.add(g); order.append(g)
+        seen.add(g)
+        order.append(g)
         stack.extend(adj[g])
     scale = 1.0 / max(g.pitch_radius for g in train.gears.values())
     x, pos = 0.0, {}

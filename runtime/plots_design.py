@@ -31,7 +31,8 @@ def plot_landscape(res, verification: dict, ax=None):
             k = np.argmin(np.abs(zg[:, 2:] - res.zeta[2:]).sum(axis=1))
             sel = np.all(np.isclose(zg[:, 2:], zg[k, 2:]), axis=1)
             zg, obj, feas, z = zg[sel], obj[sel], feas[sel], z[sel]
-        X = z[:, 0].reshape(n, n); Y = z[:, 1].reshape(n, n)
+        X = z[:, 0].reshape(n, n)
+        Y = z[:, 1].reshape(n, n)
         O = np.where(np.isfinite(obj), obj, np.nan).reshape(n, n)
         cs = ax.contourf(X, Y, O, levels=30, cmap="viridis")
         ax.figure.colorbar(cs, ax=ax, label=_objective_label(res))
@@ -62,8 +63,10 @@ def plot_landscape(res, verification: dict, ax=None):
         from matplotlib.patches import Patch
 
         h, lbl = ax.get_legend_handles_labels()
-        h.append(Patch(facecolor="none", edgecolor="k", hatch="///")); lbl.append("infeasible")
-        h.append(ax.plot([], [], "o-", ms=3, lw=1, color="w", mec="0.5")[0]); lbl.append("other starts")
+        h.append(Patch(facecolor="none", edgecolor="k", hatch="///"))
+        lbl.append("infeasible")
+        h.append(ax.plot([], [], "o-", ms=3, lw=1, color="w", mec="0.5")[0])
+        lbl.append("other starts")
     else:
         h, lbl = ax.get_legend_handles_labels()
     ax.set_title(f"{res.problem.name}: objective landscape", fontsize=10)

@@ -35,13 +35,15 @@ def plot_time_history(res, meshes=None, ax=None, last_mesh_periods: float | None
         ax.axhspan(lo, 0.0, facecolor="tab:purple", alpha=0.18, edgecolor="tab:purple", hatch="///", lw=0.0, zorder=0.5,
                    label="F <= 0: contact loss,\nlinear model invalid")
         ax.set_ylim(bottom=lo)
-    ax.set_xlabel("time (ms)"); ax.set_ylabel("dynamic mesh force (N)")
+    ax.set_xlabel("time (ms)")
+    ax.set_ylabel("dynamic mesh force (N)")
     ax.set_title(f"{res.model}: mesh forces at {res.speed:g} rad/s" + (" (periodic steady state)" if res.steady else "")
                  + (f" - CONTACT LOSS on {', '.join(lost)}" if lost else ""), fontsize=9 if lost else None)
     from matplotlib.lines import Line2D
 
     h, lbl = ax.get_legend_handles_labels()
-    h.append(Line2D([], [], color="0.3", ls="--", lw=0.8)); lbl.append("reference load (dashed)")
+    h.append(Line2D([], [], color="0.3", ls="--", lw=0.8))
+    lbl.append("reference load (dashed)")
     _outside_legend(ax, h, lbl, fontsize=8)  # beside the axes: it covers no curve
     ax.grid(alpha=0.3)
     return ax
@@ -73,8 +75,10 @@ def plot_spectrum(spec, ax=None, f_max: float | None = None, label_kinds=("mesh"
                                     zorder=6, bbox={"boxstyle": "square,pad=0.1", "fc": "w", "ec": "none"}))
     if anns:
         ax.add_artist(NonOverlapping(anns, [[(0, -2 - 9 * k) for k in range(4)]] * len(anns)))
-    ax.set_xlim(0, fmax); ax.set_ylim(0, top * 1.45)
-    ax.set_xlabel("frequency (Hz)"); ax.set_ylabel("amplitude (N)")
+    ax.set_xlim(0, fmax)
+    ax.set_ylim(0, top * 1.45)
+    ax.set_xlabel("frequency (Hz)")
+    ax.set_ylabel("amplitude (N)")
     ax.set_title(f"spectrum of the dynamic mesh force {spec.mesh} ({spec.window} window)", fontsize=9)
     return ax
 
@@ -154,7 +158,7 @@ def plot_sweep(sw, quantity: str = "peak_to_peak", ax=None, peak_table: bool = T
     tops = []
     for g in groups:
         ys = [_peak_y(sw, c, quantity) for c in g]
-        for c, y in zip(g, ys):
+        for c, y in zip(g, ys, strict=True):
             ax.plot(c["speed_rad_s"], y, "v", color="k" if c.get("mode") is not None else "0.5", ms=4)
         tops.append(max(ys))
     lo, hi = ax.get_ylim()
@@ -164,10 +168,12 @@ def plot_sweep(sw, quantity: str = "peak_to_peak", ax=None, peak_table: bool = T
     numbered_peaks(ax, groups, tops)
     lab = {"peak_to_peak": "peak-to-peak dynamic mesh force (N)", "rms": "RMS dynamic mesh force (N)",
            "dynamic_factor": f"dynamic factor max F / F_{sw.static.basis.value} load (-)"}.get(quantity, quantity)
-    ax.set_xlabel("input speed (rad/s)"); ax.set_ylabel(lab); ax.grid(alpha=0.3)
+    ax.set_xlabel("input speed (rad/s)")
+    ax.set_ylabel(lab)
+    ax.grid(alpha=0.3)
     h, lbl = ax.get_legend_handles_labels()
     seen = set()
-    h, lbl = zip(*[(a, b) for a, b in zip(h, lbl) if not (b in seen or seen.add(b))]) if h else ((), ())
+    h, lbl = zip(*[(a, b) for a, b in zip(h, lbl, strict=True) if not (b in seen or seen.add(b))], strict=True) if h else ((), ())
     h, lbl = list(h), list(lbl)
     if peak_table:
         for n, g in enumerate(groups, start=1):
@@ -248,8 +254,10 @@ def plot_campbell(sw, n_harmonics: int = 4, ax=None, f_max: float | None = None)
         ax.add_artist(NonOverlapping(mode_labels + anns, [along_offsets() + [(2.0, -10.0)]] * len(mode_labels)
                                      + [[(0, 6), (9, -4), (-9, -4), (0, -16)] + stacked_offsets(step=9, base=15)] * len(anns)))
     shade_contact_loss(ax, sw)
-    ax.set_ylim(0, fmax); ax.set_xlim(*w)
-    ax.set_xlabel("input speed (rad/s)"); ax.set_ylabel("frequency (Hz)")
+    ax.set_ylim(0, fmax)
+    ax.set_xlim(*w)
+    ax.set_xlabel("input speed (rad/s)")
+    ax.set_ylabel("frequency (Hz)")
     ax.set_title("Campbell diagram: mesh order lines, natural frequencies (black), critical speeds", fontsize=9)
     h, lbl = ax.get_legend_handles_labels()
     if any_att:
@@ -281,7 +289,9 @@ def plot_stiffness_study(study: dict, ax=None):
             continue
         ax.plot(s, [r["loads"][lab]["peak_to_peak"] for r in study["rows"]], "o-", ms=3, label=f"{lab}: peak-to-peak (left)")
         ax.plot(s, [r["loads"][lab]["mean"] for r in study["rows"]], "s--", ms=3, label=f"{lab}: mean (left)")
-    ax.set_xscale("log"); ax.set_xlabel("shaft-stiffness multiplier (-)"); ax.set_ylabel("force (N)")
+    ax.set_xscale("log")
+    ax.set_xlabel("shaft-stiffness multiplier (-)")
+    ax.set_ylabel("force (N)")
     _multiplier_ticks(ax, min(s), max(s))
     ax.grid(alpha=0.3)
     ax2 = ax.twinx()
@@ -289,7 +299,8 @@ def plot_stiffness_study(study: dict, ax=None):
     for m in study["rows"][0]["spectral"]:
         ax2.plot(s, [r["spectral"][m]["energy_f_m2_harmonics_N2"] for r in study["rows"]], "k:" if m == last else "k-.",
                  lw=1.2, label=f"f_m2 harmonic energy in mesh {m} (right)")
-    ax2.set_yscale("log"); ax2.set_ylabel("energy at k f_m2, k=1..5 (N^2)")
+    ax2.set_yscale("log")
+    ax2.set_ylabel("energy at k f_m2, k=1..5 (N^2)")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.16), borderaxespad=0.0)

@@ -119,8 +119,8 @@ def fit_cases(gm: GeneratedModel) -> list[FitCase]:
     mults = sorted({r["multiplier"] for r in rep["table3"]})
     s_lo, s_hi = mults[0], mults[-1]
     names = gm.parameter_names
-    nom = dict(zip(names, gm.p_nominal))
-    units = dict(zip(names, gm.parameter_units))
+    nom = dict(zip(names, gm.p_nominal, strict=True))
+    units = dict(zip(names, gm.parameter_units, strict=True))
     meshes = [f"km_{m}" for m in gm.meshes]
     bearings = [n for n in names if n.startswith("kb_")]
     shaft = [n for n in names if n.startswith(("slat_", "stor_"))]
@@ -172,12 +172,12 @@ def fit_table2(gm: GeneratedModel, case: FitCase, starts: int = 16, seed: int = 
     lo = np.log([case.bounds[k][0] for k in keys])
     hi = np.log([case.bounds[k][1] for k in keys])
     free = hi > lo
-    fixed = {k: case.bounds[k][0] for k, f in zip(keys, free) if not f}
+    fixed = {k: case.bounds[k][0] for k, f in zip(keys, free, strict=True) if not f}
 
     def residual(x):
         z = lo.copy()
         z[free] = x
-        f = frequencies_at(gm, dict(zip(keys, np.exp(z))))
+        f = frequencies_at(gm, dict(zip(keys, np.exp(z), strict=True)))
         return np.log(np.clip(f, 1e-300, None) / target)
 
     pts = qmc.Sobol(int(free.sum()), scramble=True, seed=seed).random(starts)
@@ -189,11 +189,11 @@ def fit_table2(gm: GeneratedModel, case: FitCase, starts: int = 16, seed: int = 
             best = r
     z = lo.copy()
     z[free] = best.x
-    vals = dict(zip(keys, np.exp(z))) | fixed
+    vals = dict(zip(keys, np.exp(z), strict=True)) | fixed
     f = frequencies_at(gm, vals)
     tol = 1e-6
-    at_lo = tuple(k for k, zi, l, h, fr in zip(keys, z, lo, hi, free) if fr and zi - l < tol)
-    at_hi = tuple(k for k, zi, l, h, fr in zip(keys, z, lo, hi, free) if fr and h - zi < tol)
+    at_lo = tuple(k for k, zi, l, h, fr in zip(keys, z, lo, hi, free, strict=True) if fr and zi - l < tol)
+    at_hi = tuple(k for k, zi, l, h, fr in zip(keys, z, lo, hi, free, strict=True) if fr and h - zi < tol)
     return FitResult(case, {k: float(v) for k, v in vals.items()}, f, target, np.log(f / target), at_lo, at_hi, starts)
 
 

@@ -66,7 +66,7 @@ def rigid_body_problems(train, B: np.ndarray, coordinates: list[str]) -> list[Pr
     if got > want:
         # coordinates that take part in the unexplained motions (beyond the declared rotation)
         part = np.sqrt((N ** 2).sum(axis=1))
-        involved = [c for c, v in zip(coordinates, part) if v > 1e-6]
+        involved = [c for c, v in zip(coordinates, part, strict=True) if v > 1e-6]
         unsupported = [g for g in train.gears if not any(b.gear == g for b in train.bearings.values())]
         fix = ("support every gear's translation with a bearing"
                + (f" (no bearing on {', '.join(unsupported)})" if unsupported else "")

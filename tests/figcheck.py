@@ -55,7 +55,8 @@ def drawn_texts(fig) -> list:
             texts.append((f"tick label {lab.get_text()!r}", lab))
         for axis in (ax.xaxis, ax.yaxis):
             for tick in axis.get_major_ticks() + axis.get_minor_ticks():
-                skip.add(id(tick.label1)); skip.add(id(tick.label2))
+                skip.add(id(tick.label1))
+                skip.add(id(tick.label2))
     for t in fig.findobj(Text):
         if id(t) in skip or not t.get_text().strip() or not t.get_visible():
             continue

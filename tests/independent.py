@@ -35,7 +35,9 @@ def dop853_periods(gm, speed, x0, u, p=None, periods=1, rtol=1e-8, atol=1e-11, s
     force = ca.Function("force", [t, xs], [F])
     buf, ev = rhs.buffer()
     tin, zin, out = np.zeros(1), np.zeros(n2 + len(im)), np.zeros(n2 + len(im))
-    buf.set_arg(0, memoryview(tin)); buf.set_arg(1, memoryview(zin)); buf.set_res(0, memoryview(out))
+    buf.set_arg(0, memoryview(tin))
+    buf.set_arg(1, memoryview(zin))
+    buf.set_res(0, memoryview(out))
 
     def fun(tt, zz):
         tin[0] = tt

@@ -67,7 +67,9 @@ def test_entry_agreement_count_and_base_radius(report):
 def test_third_law_violated_in_printed_equations(report):
     fP1 = sp.expand(S.EQUATIONS_PRINTED["y_P1"]).coeff(S.K_p1g1)
     fG1 = sp.expand(S.EQUATIONS_PRINTED["y_G1"]).coeff(S.K_p1g1)
-    stiff = lambda f: sp.expand(f).subs({S.e_p1g1: 0})
+    def stiff(f):
+        return sp.expand(f).subs({S.e_p1g1: 0})
+
     assert sp.simplify(stiff(fP1) - stiff(fG1)) == 0  # same sign: not an action-reaction pair
     t = {x["element"]: x for x in report["third_law"]}
     assert t["K_p1g1"]["opposite_and_equal"] is False and t["K_p2g2"]["opposite_and_equal"] is False

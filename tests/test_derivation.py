@@ -4,7 +4,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy as sp
-
 from conftest import MODELS
 
 
@@ -42,7 +41,7 @@ def test_third_law_every_element_force_sums_to_zero(symbolic, name):
     s, _, _ = symbolic[name]
     loads = free_body_loads(s)
     by_src = {}
-    for (kind, gear), lst in loads.items():
+    for (kind, _gear), lst in loads.items():
         for src, f in lst:
             by_src.setdefault((src, kind), []).append(f)
     kinds = {el.name: el.kind for el in s.elements}
@@ -84,8 +83,8 @@ def test_proportional_damping_is_alpha_M_plus_beta_K_and_hits_its_targets():
     from geardyn.derive.lagrange import derive_lagrange
     from geardyn.derive.newton import derive_newton
     from geardyn.derive.system import SymbolicTrain
-    from geardyn.runtime.model import builtin_model_path, model_from_dict
     from geardyn.runtime.modal import generalized_eig
+    from geardyn.runtime.model import builtin_model_path, model_from_dict
 
     d = tomllib.loads(builtin_model_path("two_stage").read_text())
     for tab in (*d["bearings"].values(), *d["meshes"].values()):

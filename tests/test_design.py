@@ -73,7 +73,8 @@ def test_static_loads_and_symbolic_stresses(gm):
     Pu = np.real(dm.hb.data[0].Pu[0])
     q = np.linalg.solve(K, Pu * u)
     x = np.concatenate([q, np.zeros(gm.n)])
-    uu = np.zeros(len(gm.input_names)); uu[gm.input_names.index("u_P1")] = u
+    uu = np.zeros(len(gm.input_names))
+    uu[gm.input_names.index("u_P1")] = u
     # mean-stiffness mesh force from the element definition: km * deflection
     defl = np.array(gm.functions["elements"](0.0, x, p, 100.0, uu)[0]).ravel()
     km = gm.element_stiffness_mean(p)
@@ -145,9 +146,11 @@ def test_ipopt_derivative_checker(gm, capfd, name, level):
     g = ca.Function("g", [nlp.x, nlp.p], [nlp.f, nlp.g])
     for kind, r, c, ad, _ in flagged[:25]:
         row, col = (int(r), int(c)) if kind == "jac_g" else (None, int(r))
-        def fd(h):
-            e = np.zeros_like(x0); e[col] = h
-            fp, gp = g(x0 + e, pv); fm, gm_ = g(x0 - e, pv)
+        def fd(h, row=row, col=col):
+            e = np.zeros_like(x0)
+            e[col] = h
+            fp, gp = g(x0 + e, pv)
+            fm, gm_ = g(x0 - e, pv)
             a, b = (fp, fm) if row is None else (gp[row], gm_[row])
             return (float(a) - float(b)) / (2 * h)
         d1, d2 = fd(1e-3), fd(5e-4)
@@ -205,7 +208,10 @@ def _rk4_periodic(gm, p, w, u_vec, nsteps):
     traj = []
     for s in range(nsteps):
         k = 2 * s
-        k1 = fz(k, Z); k2 = fz(k + 1, Z + h / 2 * k1); k3 = fz(k + 1, Z + h / 2 * k2); k4 = fz(k + 2, Z + h * k3)
+        k1 = fz(k, Z)
+        k2 = fz(k + 1, Z + h / 2 * k1)
+        k3 = fz(k + 1, Z + h / 2 * k2)
+        k4 = fz(k + 2, Z + h * k3)
         traj.append(Z)
         Z = Z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     x0 = np.linalg.solve(np.eye(n2) - Z[:, :n2], Z[:, -1])
@@ -222,7 +228,8 @@ def test_quiet_shaft_solution_and_independent_steady_state(gm, solved):
     sd = dm.hb.data[i]
     X = res.x_opt[nlp.layout[f"X{i}"]]
     q_nlp, qd_nlp = dm.hb.states_time(i, X, np.array([0.0]))
-    u = np.zeros(len(gm.input_names)); u[gm.input_names.index("u_P1")] = dm.wind_ups(res.zeta)[i]
+    u = np.zeros(len(gm.input_names))
+    u[gm.input_names.index("u_P1")] = dm.wind_ups(res.zeta)[i]
     # the NLP's wind-up variable (mean load: solved per speed) is the one the numeric evaluator finds
     assert u[gm.input_names.index("u_P1")] == pytest.approx(res.x_opt[nlp.layout[f"windup_{i}"]][0] * dm.static_wind_up(res.zeta),
                                                              rel=1e-6)
@@ -266,7 +273,7 @@ def test_lightest_shaft_solution(gm, solved):
     for k, (val, lim, rel) in cons.items():
         assert rel < 1e-5, (k, val, lim)
     # the dynamic-factor limit over a finer time grid than the NLP's
-    X, u, Fh = zip(*dm.solve_hb_numeric(res.zeta))
+    X, u, Fh = zip(*dm.solve_hb_numeric(res.zeta), strict=True)
     for i in range(len(dm.hb.data)):
         ts = np.linspace(0, dm.hb.data[i].Tc, 8 * len(dm.ts[i]), endpoint=False)
         E = dm.hb.time_matrix(i, ts)

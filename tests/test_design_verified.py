@@ -76,12 +76,13 @@ def test_error_estimate_bounds_the_true_error(gm, definition):
     at H = 4, 8 and 10, every speed and mesh.
     Under the old (static) load definition this is the issue's case: H = 4 puts K_v below 1.44, the
     time integration above it."""
-    ref = _dop853(gm, D.DesignModel(gm, _problem(definition), hb_order=4), D.DesignModel(gm, _problem(definition)).space.zeta_of(ISSUE_DESIGN))
+    ref = _dop853(gm, D.DesignModel(gm, _problem(definition), hb_order=4),
+                  D.DesignModel(gm, _problem(definition)).space.zeta_of(ISSUE_DESIGN))
     for H in (4, 8, 10):
         dm = D.DesignModel(gm, _problem(definition), hb_order=H)
         zeta = dm.space.zeta_of(ISSUE_DESIGN)
         est = D.hb_error_estimate(dm, [zeta])["error_estimate"]
-        for r_hb, r_ti in zip(dm.response_metrics(zeta), ref):
+        for r_hb, r_ti in zip(dm.response_metrics(zeta), ref, strict=True):
             for j, m in enumerate(dm.mesh_names):
                 W = dm.W[j]
                 assert abs(r_hb[j]["peak"] - r_ti[m]["max"]) / W <= est
@@ -102,7 +103,7 @@ def test_design_mean_load_is_the_periodic_mean(gm):
     zeta = np.array([0.5, 0.3])
     mt = dm.response_metrics(zeta)
     ti = _dop853(gm, dm, zeta)
-    for r_hb, r_ti in zip(mt, ti):
+    for r_hb, r_ti in zip(mt, ti, strict=True):
         assert r_hb[0]["mean"] == pytest.approx(dm.W[0], rel=1e-12)
         assert r_hb[1]["mean"] == pytest.approx(dm.W[1], rel=1e-6)
         for j, m in enumerate(dm.mesh_names):

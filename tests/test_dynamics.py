@@ -21,7 +21,7 @@ from geardyn.runtime.modal import modal_analysis
 from geardyn.runtime.model import builtin_model_path, model_from_dict
 from geardyn.runtime.spectra import line_amplitude, mesh_force_spectrum
 from geardyn.runtime.steady_state import periodic_steady_state
-from geardyn.runtime.sweep import check_speed_range, speed_sweep, stiffness_study
+from geardyn.runtime.sweep import check_speed_range, speed_sweep
 
 
 @pytest.fixture(scope="module")
@@ -224,7 +224,8 @@ def _toml(d, prefix=""):
         if isinstance(v, bool):
             return "true" if v else "false"
         if isinstance(v, list):
-            return "[" + ", ".join("{ " + ", ".join(f"{k} = {val(x)}" for k, x in e.items()) + " }" if isinstance(e, dict) else val(e) for e in v) + "]"
+            return "[" + ", ".join("{ " + ", ".join(f"{k} = {val(x)}" for k, x in e.items()) + " }"
+                                   if isinstance(e, dict) else val(e) for e in v) + "]"
         return repr(v)
     lines, subs = [], []
     for k, v in d.items():
@@ -293,5 +294,7 @@ def test_bad_inputs(gm, load):
 def test_rayleigh_damping_reproduces_two_targets():
     w1, w2 = 2 * math.pi * 900, 2 * math.pi * 5800
     a, b = rayleigh_coefficients(w1, 0.02, w2, 0.04)
-    z = lambda w: a / (2 * w) + b * w / 2
+    def z(w):
+        return a / (2 * w) + b * w / 2
+
     assert z(w1) == pytest.approx(0.02) and z(w2) == pytest.approx(0.04)

@@ -20,6 +20,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from figcheck import assert_readable, readability_problems
+
 from geardyn.runtime.dynamics import StaticLoad, static_load
 from geardyn.runtime.generated_model import load_generated
 from geardyn.runtime.modal import modal_analysis, modal_damping_ratios
@@ -75,8 +76,9 @@ def _pair_closed_form(tr):
 def te_pair(tmp_path_factory):
     """The single-stage pair, both rotations prescribed, constant mesh stiffness, 5 um transmission error
     at the mesh frequency: the only excitation is the line f_m = z_P w / (2 pi)."""
-    from geardyn.derive.pipeline import run_derive
     from test_dynamics import _toml
+
+    from geardyn.derive.pipeline import run_derive
 
     tmp = tmp_path_factory.mktemp("te_pair")
     d = tomllib.loads(builtin_model_path("single_stage").read_text())
@@ -150,7 +152,7 @@ def test_tolerance_rule():
 def _synthetic_sweep(peaks, meshes=("S1", "S2"), orders=None, fn=(900.0, 1200.0, 2300.0), zeta=0.02, n=600):
     """A SpeedSweep whose peak-to-peak force has Lorentzian peaks at (speed, mesh, harmonic k, amplitude)."""
     speeds = np.linspace(10.0, 300.0, n)
-    orders = orders or {m: o for m, o in zip(meshes, (36.0, 11.6, 4.1))}
+    orders = orders or {m: o for m, o in zip(meshes, (36.0, 11.6, 4.1), strict=True)}
     results = []
     for w in speeds:
         r = {}
@@ -199,7 +201,8 @@ def test_checker_sees_overlaps():
     rotated labels side by side, whose axis-aligned boxes intersect but whose own rectangles do not, are not."""
     fig, ax = plt.subplots()
     ax.plot([0, 1], [0, 1], label="curve")
-    ax.text(0.5, 0.5, "one label"); ax.text(0.52, 0.5, "another label")
+    ax.text(0.5, 0.5, "one label")
+    ax.text(0.52, 0.5, "another label")
     ax.text(1.02, 0.2, "a label that runs off the figure edge")
     ax.legend(loc="center")
     probs = readability_problems(fig)
@@ -263,9 +266,8 @@ def _check_all(figs, expected):
 
 
 def test_default_sweep_figures_readable(default_sweep):
-    from geardyn.runtime.sweep import stiffness_study
-
     from geardyn.cli_dynamics import sweep_figures
+    from geardyn.runtime.sweep import stiffness_study
 
     study = stiffness_study(load_generated("two_stage"), 120.0)
     _check_all(sweep_figures(default_sweep, study), ["dyn_sweep.png", "dyn_campbell.png", "dyn_stiffness_study.png"])
@@ -273,9 +275,8 @@ def test_default_sweep_figures_readable(default_sweep):
 
 # ---------------------------------------------------------------- every other figure of `geardyn run`
 def test_simulate_figures_readable():
-    from geardyn.runtime.dynamics import simulate
-
     from geardyn.cli_dynamics import simulate_figures
+    from geardyn.runtime.dynamics import simulate
 
     gm = load_generated("two_stage")
     res = simulate(gm, 120.0, mesh_periods=200, x0="steady")
@@ -296,8 +297,9 @@ def test_modal_figures_readable(name):
 
 def test_mode_shape_legend_names_the_bars():
     """The orange bars are rotations times the base radius: the legend says so, with units."""
-    from geardyn.runtime.plots import plot_mode_shape, plot_mode_shapes
     from matplotlib.legend import Legend
+
+    from geardyn.runtime.plots import plot_mode_shape, plot_mode_shapes
 
     gm = load_generated("two_stage")
     r = modal_analysis(gm)
@@ -313,9 +315,8 @@ def test_mode_shape_legend_names_the_bars():
 
 def test_mesh_figures_readable_and_no_wrap_segment():
     """One x axis per quantity, and the mesh-stiffness curve is one cycle: no segment back from f -> 1 to f = 0."""
-    from geardyn.runtime.model import load_model
-
     from geardyn.cli_mesh import compute_mesh_stiffness, mesh_figures
+    from geardyn.runtime.model import load_model
 
     _, results = compute_mesh_stiffness(load_model("two_stage"))
     figs = mesh_figures(results)

@@ -24,10 +24,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from geardyn.runtime.errors import GeardynError, ModelError
-from geardyn.runtime.model import GearTrain, builtin_model_names, builtin_model_path, model_from_dict
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+
+from geardyn.runtime.errors import GeardynError, ModelError
+from geardyn.runtime.model import GearTrain, builtin_model_names, builtin_model_path, model_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = tuple(builtin_model_names())

@@ -12,6 +12,7 @@ import tomllib
 import numpy as np
 import pytest
 import scipy.linalg as sl
+
 from geardyn.runtime.campbell import coincidence_speed, coincidences
 from geardyn.runtime.dynamics import static_load
 from geardyn.runtime.generated_model import load_generated
@@ -45,7 +46,7 @@ def independent_MK(raw: dict) -> tuple[np.ndarray, np.ndarray]:
     ks, kt = 3 * E * I / L**3, E / (2 * (1 + nu)) * 2 * I / L
     e = np.eye(6)
     K = np.zeros((6, 6))
-    for i, b in zip((0, 2, 3, 5), ("P1", "G1", "P2", "G2")):
+    for i, b in zip((0, 2, 3, 5), ("P1", "G1", "P2", "G2"), strict=True):
         K += _q(raw["bearings"][b]["stiffness"]) * np.outer(e[i], e[i])
     s1, s2 = raw["meshes"]["S1"]["line_of_action"], raw["meshes"]["S2"]["line_of_action"]
     b1 = s1 * (e[0] - e[2]) - rb["G1"] * e[1]  # theta_P1 prescribed
@@ -172,6 +173,7 @@ def test_every_shipped_two_stage_variant_states_its_layout():
 
 def test_plot_layout_axes():
     import matplotlib.pyplot as plt
+
     from geardyn.runtime.plots import plot_layout
 
     ax = plot_layout(load_model("two_stage"))

@@ -73,7 +73,7 @@ def test_cli_json_matches_direct_call_and_frequencies(tmp_path, capsys):
         assert fc["geometry_km"][f"km_{name}"]["value"] > MODEL_MEAN  # precondition of the monotonicity check
     nominal = sorted(m["nominal_Hz"] for m in fc["modes"])
     geometry = sorted(m["geometry_Hz"] for m in fc["modes"])
-    for f0, f1 in zip(nominal, geometry):  # Rayleigh: K1 >= K0 (same M) => f1_i >= f0_i for every i
+    for f0, f1 in zip(nominal, geometry, strict=True):  # Rayleigh: K1 >= K0 (same M) => f1_i >= f0_i for every i
         assert f1 >= f0 * (1 - 1e-12)
     assert geometry[-1] > nominal[-1]  # and the mesh-dominated modes do move
 

@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 from geardyn.runtime.generated_model import load_generated
-from geardyn.runtime.modal import (frequency_sensitivities, mac, modal_analysis, shaft_multiplier_params,
-                                   shaft_stiffness_sweep)
+from geardyn.runtime.modal import frequency_sensitivities, mac, modal_analysis, shaft_multiplier_params, shaft_stiffness_sweep
 
 
 def test_single_stage_closed_form():
@@ -76,7 +75,7 @@ def test_sensitivities_match_finite_differences(any_model):
     checked = 0
     for k, nm in enumerate(gm.parameter_names):
         p0 = gm.p_nominal[k]
-        if p0 == 0 or not nm.split("_")[0] in ("m", "J", "kb", "km", "rb", "d", "L", "E", "G", "slat", "stor", "Jadd"):
+        if p0 == 0 or nm.split("_")[0] not in ("m", "J", "kb", "km", "rb", "d", "L", "E", "G", "slat", "stor", "Jadd"):
             continue
         h = 1e-6 * abs(p0)
         fp = modal_analysis(gm, gm.p({nm: p0 + h})).frequencies_hz

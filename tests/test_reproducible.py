@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from geardyn.runtime import reproducible
 from geardyn.runtime.provenance import default_generated_root
 
@@ -169,7 +170,8 @@ def test_comments_docstrings_and_layout_do_not_change_the_code_hash():
     variants = [
         src + "\n# a comment at the end\n",
         _replace(src, line, "        # lateral stiffness, Euler-Bernoulli cantilever\n" + line),
-        _replace(src, line, '        k_lat = (p[f"slat_{s}"] * 3\n                 * p[f"E_{s}"] * I\n                 / p[f"L_{s}"]**3)  # reflowed\n'),
+        _replace(src, line, '        k_lat = (p[f"slat_{s}"] * 3\n'
+                            '                 * p[f"E_{s}"] * I\n                 / p[f"L_{s}"]**3)  # reflowed\n'),
         _replace(src, '"""(lateral 3EI/L^3 in N/m, torsional GJ/L in N*m/rad), each times its multiplier."""',
                  '"""Shaft stiffnesses.\n\n        A reworded docstring.\n        """'),
         src.replace("\n\n\n", "\n\n\n\n"),  # blank lines

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from geardyn.runtime.errors import ModelError
-from geardyn.runtime.model import builtin_model_names, builtin_model_path, load_model, model_from_dict
 
 from geardyn.cli import EXIT_INPUT, EXIT_INTERNAL, main
+from geardyn.runtime.errors import ModelError
+from geardyn.runtime.model import builtin_model_names, builtin_model_path, load_model, model_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -195,7 +195,7 @@ def test_hb_unknowns_bound_is_an_upper_bound():
     cp = tr.common_period_input_revolutions()
     base = [int(tr.mesh_order(m) * cp) for m in tr.meshes]
     for H in (1, 2, 4, 7):
-        S = {abs(sum(a * b for a, b in zip(c, base))) for c in _combos(len(base), H)}
+        S = {abs(sum(a * b for a, b in zip(c, base, strict=True))) for c in _combos(len(base), H)}
         assert hb_unknowns(tr, H, 1) >= len(tr.coordinates()) * (2 * len(S) - 1)
 
 

@@ -11,6 +11,7 @@ import sys
 import tomllib
 
 import pytest
+
 from geardyn.runtime.emitted_code import audit_module
 from geardyn.runtime.errors import EmittedCodeError, ModelError, StaleModelError
 from geardyn.runtime.generated_model import load_generated
@@ -136,9 +137,8 @@ def test_emitter_refuses_a_name_that_got_past_validation(tmp_path):
 
 
 def test_uncompilable_emission_aborts_derive_and_keeps_previous(tmp_path, monkeypatch, capsys):
-    from geardyn.derive import pipeline
-
     from geardyn.cli import main
+    from geardyn.derive import pipeline
 
     mfile = tmp_path / "copy.toml"
     mfile.write_text(builtin_model_path("single_stage").read_text().replace('"single_stage"', '"copy"'))

@@ -14,9 +14,10 @@ import numpy as np
 import pytest
 import scipy.linalg as sl
 import sympy as sp
+from test_layout import _q, _raw
+
 from geardyn.derive import source_transcription as S
 from geardyn.runtime.generated_model import load_generated
-from test_layout import _q, _raw
 
 SOURCE_DOC = Path(__file__).resolve().parents[3] / "shared" / "source" / "two-stage-spur-gear-shaft-stiffness.md"
 ORDER = ["y_P1", "theta_G1", "y_G1", "y_P2", "theta_P2", "y_G2"]
@@ -35,7 +36,7 @@ def assemble(raw, km1, km2, kb, ks, kt, s2=None):
     s2 = raw["meshes"]["S2"]["line_of_action"] if s2 is None else s2
     e = np.eye(6)
     K = np.zeros((6, 6))
-    for i, k in zip((0, 2, 3, 5), kb):
+    for i, k in zip((0, 2, 3, 5), kb, strict=True):
         K[i, i] += k
     b1 = s1 * (e[0] - e[2]) - rb["G1"] * e[1]
     b2 = s2 * (e[3] - e[5]) + rb["P2"] * e[4]
@@ -109,7 +110,9 @@ def test_misplaced_Ks_located_and_repaired(report):
 def test_claimed_resonance_speeds_against_table2(report):
     """f = h z w / 2 pi (stage 1: z = 36; stage 2: 29 at 36/90 of the input speed). Matches within 3 %."""
     t2 = S.TABLE2_HZ
-    f1 = lambda w, h: h * 36 * w / (2 * math.pi)
+    def f1(w, h):
+        return h * 36 * w / (2 * math.pi)
+
     assert f1(85, 1) / t2[0] - 1 == pytest.approx(0.0041, abs=5e-4)
     assert f1(135, 2) / t2[1] - 1 == pytest.approx(-0.0051, abs=5e-4)
     assert f1(275, 1) / t2[1] - 1 == pytest.approx(0.0132, abs=5e-4)
@@ -121,7 +124,9 @@ def test_claimed_resonance_speeds_against_table2(report):
         by_hand = {(f"{h} x f_{m}", k + 1) for m, z in orders.items() for h in (1, 2, 3) for k, fn in enumerate(t2)
                    if abs(h * z * w / (2 * math.pi) / fn - 1) <= 0.03}
         assert {(m["excitation"], m["mode"]) for m in summ[w]["matches"]} == by_hand, w
-    key = lambda m: (m["excitation"], m["mode"])
+    def key(m):
+        return (m["excitation"], m["mode"])
+
     assert ("1 x f_S1", 1) in map(key, summ[85.0]["matches"])
     assert ("2 x f_S1", 2) in map(key, summ[135.0]["matches"])
     assert ("1 x f_S1", 2) in map(key, summ[275.0]["matches"])
@@ -139,7 +144,9 @@ def test_table2_bracket_by_sampling(report):
     raw = _raw("two_stage")
     n = nominal_stiffness(raw)
     b = report["other_claims"]["table2_frequency_bracket"]["source_ranges"]
-    corner = lambda a, c: hz(*assemble(raw, a, a, n["kb"], c * n["ks"], c * n["kt"]))
+    def corner(a, c):
+        return hz(*assemble(raw, a, a, n["kb"], c * n["ks"], c * n["kt"]))
+
     lo, hi = corner(1.0e8, 0.25), corner(2.5e8, 4.0)
     np.testing.assert_allclose(b["lower_Hz"], lo, rtol=1e-4)
     np.testing.assert_allclose(b["upper_Hz"], hi, rtol=1e-4)
