@@ -10,18 +10,33 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import TypeVar
 
 import numpy as np
 
 from .errors import SolverError
+
+T = TypeVar("T")
 
 
 class NonFiniteResult(SolverError):
     """A computed result contains NaN or an infinity."""
 
 
-def first_non_finite(obj) -> tuple[str, object] | None:
-    """(path, value) of the first NaN/inf float in nested dicts, lists, tuples and arrays, or None."""
+def first_non_finite(obj: object) -> tuple[str, object] | None:
+    """Find the first NaN or infinity in a nested result.
+
+    Parameters
+    ----------
+    obj : dict, list, tuple, numpy.ndarray or number
+        A result, nested to any depth; bools, ints and strings are never non-finite.
+
+    Returns
+    -------
+    tuple of (str, object) or None
+        ``(path, value)`` of the first non-finite float (depth first, in order), with ``path``
+        written as ``key.sub[2]``; None when every number is finite.
+    """
     stack = [("", obj)]
     while stack:
         path, o = stack.pop()
@@ -45,7 +60,7 @@ def first_non_finite(obj) -> tuple[str, object] | None:
     return None
 
 
-def check_finite(obj, what: str):
+def check_finite(obj: T, what: str) -> T:
     """Return obj unchanged, or raise NonFiniteResult naming the first non-finite entry.
 
     Parameters
@@ -54,6 +69,16 @@ def check_finite(obj, what: str):
         A result about to be printed or written.
     what : str
         What it is, e.g. ``"modes of two_stage"``.
+
+    Returns
+    -------
+    object
+        ``obj`` itself.
+
+    Raises
+    ------
+    NonFiniteResult
+        When ``obj`` contains a NaN or an infinity (see :func:`first_non_finite`).
     """
     bad = first_non_finite(obj)
     if bad is not None:

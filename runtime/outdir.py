@@ -1,13 +1,14 @@
 """Output folders named on the command line: checked before any work is done."""
 from __future__ import annotations
 
+import os
 import tempfile
 from pathlib import Path
 
 from .errors import ModelError, Problem
 
 
-def check_out_dir(path, flag: str = "--out") -> Path:
+def check_out_dir(path: str | os.PathLike[str], flag: str = "--out") -> Path:
     """Check, without creating anything, that the folder `path` exists or can be created and written.
 
     Parameters
@@ -20,6 +21,7 @@ def check_out_dir(path, flag: str = "--out") -> Path:
     Returns
     -------
     Path
+        ``path`` as a Path (nothing is created).
 
     Raises
     ------

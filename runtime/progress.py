@@ -9,10 +9,29 @@ from __future__ import annotations
 
 import sys
 import time
+from typing import TextIO
 
 
 class Progress:
-    def __init__(self, label: str, total: int, stream=None, enabled: bool = True, min_interval: float = 0.2):
+    """A progress reporter: call it with the number of steps done.
+
+    Parameters
+    ----------
+    label : str
+        What is being done, printed before the count (e.g. ``"sweep"``).
+    total : int
+        Number of steps (at least 1 is used).
+    stream : file-like, optional
+        Where to write; default ``sys.stderr``.  A stream whose ``isatty()`` is true gets a
+        redrawn bar, any other one a line every 10 %.
+    enabled : bool
+        False makes every call a no-op (``--json`` output stays clean).
+    min_interval : float
+        Shortest time (s) between two redraws of a terminal bar.
+    """
+
+    def __init__(self, label: str, total: int, stream: TextIO | None = None, enabled: bool = True,
+                 min_interval: float = 0.2) -> None:
         self.label, self.total = label, max(int(total), 1)
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = enabled
@@ -25,6 +44,17 @@ class Progress:
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
 
     def __call__(self, done: int, total: int | None = None, note: str = "") -> None:
+        """Report that ``done`` steps are finished.
+
+        Parameters
+        ----------
+        done : int
+            Steps finished so far.
+        total : int, optional
+            A corrected total (default: the one given at construction).
+        note : str
+            Extra text appended to the line.
+        """
         if not self.enabled:
             return
         total = total or self.total
