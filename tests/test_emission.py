@@ -1,7 +1,6 @@
 """Emitted CasADi functions = SymPy expressions; determinism; staleness; atomic regeneration."""
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import subprocess
@@ -11,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
-
 from conftest import MODELS
+
 from geardyn.runtime.errors import StaleModelError
 from geardyn.runtime.generated_model import load_generated
 from geardyn.runtime.provenance import default_generated_root
@@ -26,11 +25,26 @@ def _random_point(s, gm, rng):
     w = rng.uniform(10, 300)
     u = rng.normal(size=max(len(gm.input_names), 1)) * 1e-4
     subs = {s.t: t, s.w_in: w}
-    subs.update({s.p[n]: v for n, v in zip(gm.parameter_names, p)})
-    subs.update({q: v for q, v in zip(s.q, x[: gm.n])})
-    subs.update({q: v for q, v in zip(s.qd, x[gm.n:])})
-    subs.update({s.u[n]: v for n, v in zip(gm.input_names, u)})
+    subs.update({s.p[n]: v for n, v in zip(gm.parameter_names, p, strict=True)})
+    subs.update({q: v for q, v in zip(s.q, x[: gm.n], strict=True)})
+    subs.update({q: v for q, v in zip(s.qd, x[gm.n:], strict=True)})
+    subs.update({s.u[n]: v for n, v in zip(gm.input_names, u, strict=True)})
     return p, x, t, w, u, subs
+
+
+def _ev30(expr, subs) -> float:
+    """SymPy's own evaluation at 30 significant digits of ``expr`` at the (exact binary) values ``subs``.
+
+    ``evalf(30, subs=...)`` evaluates the expression tree numerically with the inputs as given,
+    at 30 digits throughout.  (``expr.subs(floats).evalf(30)`` is both slow - substituting floats
+    rebuilds and re-simplifies the tree: 144-174 s for two_stage_geometry - and only 15 digits
+    accurate, because the substitution already rounds every intermediate to the floats' precision.)
+    """
+    return float(sp.sympify(expr).evalf(30, subs=subs))
+
+
+def _ev30_matrix(A, subs) -> np.ndarray:
+    return np.array([[_ev30(a, subs) for a in row] for row in sp.Matrix(A).tolist()], dtype=float)
 
 
 @pytest.mark.parametrize("name", MODELS)
@@ -39,26 +53,23 @@ def test_casadi_equals_sympy_at_random_points(symbolic, name):
     gm = load_generated(name)
     rng = np.random.default_rng(7)
     F = gm.functions
-    ev = lambda A, subs: np.array(sp.Matrix(A).subs(subs).evalf(30), dtype=float)
     for _ in range(5):
         p, x, t, w, u, subs = _random_point(s, gm, rng)
-        pairs = [
-            (F["M"](p), N.M), (F["C"](p), N.C), (F["K"](t, p, w), N.K), (F["P"](t, p, w, u), N.P),
-        ]
-        for cas, sym in pairs:
-            a, b = np.array(cas), ev(sym, subs)
+        M, C, K, P = (_ev30_matrix(A, subs) for A in (N.M, N.C, N.K, N.P))
+        pairs = [(F["M"](p), M), (F["C"](p), C), (F["K"](t, p, w), K), (F["P"](t, p, w, u), P)]
+        for cas, b in pairs:
+            a = np.array(cas)
             assert np.allclose(a, b, rtol=1e-12, atol=1e-12 * max(abs(b).max(), 1e-300)), (a, b)
         # xdot = [qd; M^-1 (P - C qd - K q)]
-        M, C, K, P = (ev(A, subs) for A in (N.M, N.C, N.K, N.P))
         acc = np.linalg.solve(M, P.ravel() - C @ x[gm.n:] - K @ x[: gm.n])
         xd = np.array(F["xdot"](t, x, p, w, u)).ravel()
         assert np.allclose(xd, np.concatenate([x[gm.n:], acc]), rtol=1e-10, atol=1e-10 * abs(acc).max())
         # element forces: F_e = k delta + c delta_dot from the SymPy element definitions
         d, r, f, k = (np.array(v).ravel() for v in F["elements"](t, x, p, w, u))
         for i, el in enumerate(s.elements):
-            assert np.isclose(d[i], float(el.deflection.subs(subs)), rtol=1e-10, atol=1e-18)
-            assert np.isclose(k[i], float(el.stiffness.subs(subs)), rtol=1e-12)
-            assert np.isclose(f[i], float((el.stiffness * el.deflection + el.damping * s.total_rate(el.deflection)).subs(subs)),
+            assert np.isclose(d[i], _ev30(el.deflection, subs), rtol=1e-10, atol=1e-18)
+            assert np.isclose(k[i], _ev30(el.stiffness, subs), rtol=1e-12)
+            assert np.isclose(f[i], _ev30(el.stiffness * el.deflection + el.damping * s.total_rate(el.deflection), subs),
                               rtol=1e-9, atol=1e-9 * abs(f).max())
 
 
@@ -67,7 +78,7 @@ def test_dK_dp_equals_sympy_derivative(symbolic, name):
     s, N, _ = symbolic[name]
     gm = load_generated(name)
     Kmean = N.K.subs({s.p[k]: 0 for k in s.p if k.startswith("dk")})
-    subs = {s.p[n]: v for n, v in zip(gm.parameter_names, gm.p_nominal)}
+    subs = {s.p[n]: v for n, v in zip(gm.parameter_names, gm.p_nominal, strict=True)}
     dK = gm.dK_dp()
     dM = gm.dM_dp()
     for k, nm in enumerate(gm.parameter_names):
