@@ -1,9 +1,18 @@
 # Source of notebooks/derivation_walkthrough.ipynb (outputs stripped). Edit here, then run:
 #   python notebooks/_build_walkthrough.py
 import nbformat as nbf
+
 nb = nbf.v4.new_notebook()
-md = lambda s: nbf.v4.new_markdown_cell(s)
-code = lambda s: nbf.v4.new_code_cell(s)
+
+
+def md(s):
+    return nbf.v4.new_markdown_cell(s)
+
+
+def code(s):
+    return nbf.v4.new_code_cell(s)
+
+
 cells = [
 md("""# geardyn derivation walk-through: from the model file to the emitted CasADi functions
 
@@ -13,16 +22,17 @@ drift from what `geardyn derive` does. It assumes Newton's second law and nothin
 
 Run it with `jupyter lab notebooks/derivation_walkthrough.ipynb` (or `jupyter nbconvert --execute`); the test suite
 executes it top to bottom and its `assert` cells are part of the tests."""),
-code("""import numpy as np
+code("""import matplotlib.pyplot as plt
+import numpy as np
 import sympy as sp
-import matplotlib.pyplot as plt
-from IPython.display import Math, Markdown, display
+from IPython.display import Markdown, Math, display
 
-from geardyn.runtime.model import load_model, builtin_model_path
-from geardyn.derive.system import SymbolicTrain
-from geardyn.derive.newton import free_body_loads, newton_equations, derive_newton, element_force
 from geardyn.derive.lagrange import derive_lagrange
+from geardyn.derive.newton import derive_newton, free_body_loads
 from geardyn.derive.pipeline import compare_eoms
+from geardyn.derive.system import SymbolicTrain
+from geardyn.runtime.model import builtin_model_path, load_model
+
 sp.init_printing()"""),
 md("""## 1. The model file, the coordinates and their sign conventions
 
@@ -31,7 +41,8 @@ code("""path = builtin_model_path("two_stage")
 print(path.read_text()[:1800], "...")
 train = load_model("two_stage")
 for c in train.coordinates():
-    print(f"{c.name:10s} [{c.unit}]  {'translation along +Y' if c.kind == 'y' else 'rotation, positive in the nominal sense'} of {c.gear}")"""),
+    what = "translation along +Y" if c.kind == "y" else "rotation, positive in the nominal sense"
+    print(f"{c.name:10s} [{c.unit}]  {what} of {c.gear}")"""),
 md("""* `y_X` is the translation of gear X's centre along +Y, the common direction of both lines of action.
 * `theta_X` is the vibratory rotation of gear X, positive in the sense of *its own* nominal rotation, measured from
   the nominal rigid-body motion. Meshing gears turn opposite ways; gears on one shaft turn the same way.
@@ -40,6 +51,7 @@ md("""* `y_X` is the translation of gear X's centre along +Y, the common directi
 
 The schematic shows the bodies, the springs and the lines of action (pitch circles to scale)."""),
 code("""from geardyn.runtime.plots import plot_schematic
+
 ax = plot_schematic(train)
 plt.show()"""),
 md("""### The layout: reverted (this model) or in-line
@@ -57,6 +69,7 @@ mesh terms in the same form, which hints at equal senses (this model), but it de
 its "mesh displacements". The choice is ours, so both layouts ship."""),
 code("""from geardyn.runtime.layout import train_layout
 from geardyn.runtime.plots import plot_layout
+
 inline = load_model("two_stage_inline")
 fig, axes = plt.subplots(1, 2, figsize=(11, 5.5))
 plot_layout(train, ax=axes[0])
@@ -78,7 +91,8 @@ The nominal motion contributes nothing because $r_{b,a}\\Omega_a = r_{b,b}\\Omeg
 of the mesh force: this is what couples the rotations to the translations."""),
 code("""S = SymbolicTrain(train)
 for el in S.elements:
-    display(Math(rf"\\text{{{el.name.replace('_', ' ')} ({el.kind.replace('_', ' ')})}}:\\quad \\delta = {sp.latex(el.deflection)},\\quad k = {sp.latex(el.stiffness)}"))"""),
+    label = rf"\\text{{{el.name.replace('_', ' ')} ({el.kind.replace('_', ' ')})}}"
+    display(Math(rf"{label}:\\quad \\delta = {sp.latex(el.deflection)},\\quad k = {sp.latex(el.stiffness)}"))"""),
 code("""S1 = next(el for el in S.elements if el.name == "S1")
 # the base-radius terms are there, with the documented signs
 assert sp.diff(S1.deflection, S.q[S.index[("theta", "G1")]]) == -S.p["rb_G1"]
@@ -101,7 +115,7 @@ for i, c in enumerate(S.coords):
         display(Math(rf"\\quad F_{{\\mathrm{{{src}}}}} = {sp.latex(sp.factor_terms(f))}"))"""),
 code("""# Newton's third law: the Y-forces of every mesh and shaft sum to zero over its two bodies
 by_src = {}
-for (kind, gear), lst in loads.items():
+for (kind, _gear), lst in loads.items():
     for src, f in lst:
         if kind == "y":
             by_src.setdefault(src, []).append(f)
@@ -121,10 +135,12 @@ md("""The same matrix reads better with one symbol per element, $K = \\sum_e k_e
 $b_e = \\partial\\delta_e/\\partial q$. The base radii appear wherever a mesh couples a rotation to a translation.
 The function checks that substituting the element stiffnesses back reproduces the derived matrix exactly."""),
 code("""from geardyn.derive.system import element_stiffness_matrix
+
 K_el, contrib, ksym = element_stiffness_matrix(S, newton)
 display(Math(r"K_{\\text{mean}} = " + sp.latex(K_el)))
 ks, kt = S.shaft_stiffness("intermediate")
-display(Math(rf"k_{{\\mathrm{{intermediate\\ lateral}}}} = {sp.latex(ks)},\\qquad k_{{\\mathrm{{intermediate\\ torsion}}}} = {sp.latex(kt)}"))"""),
+display(Math(rf"k_{{\\mathrm{{intermediate\\ lateral}}}} = {sp.latex(ks)},\\qquad "
+             rf"k_{{\\mathrm{{intermediate\\ torsion}}}} = {sp.latex(kt)}"))"""),
 code("""display(Math(r"P_1 = " + sp.latex(newton.P[0])))
 assert (newton.K - newton.K.T).applyfunc(sp.simplify).is_zero_matrix
 print("K(t) is symmetric at every t")"""),
@@ -144,7 +160,9 @@ Taken from the cross-check report that `geardyn derive` writes (`generated/two_s
 the source's stated coordinate order; the source's symbols map to our elements (`K_p1g1` = mesh S1, `K_s` = shaft
 lateral, `K_theta` = shaft torsion, ...)."""),
 code("""import json
+
 from geardyn.runtime.generated_model import load_generated
+
 gm = load_generated("two_stage")
 rep = json.loads((gm.directory / "crosscheck.json").read_text())
 rows = ["| row | col | source | derived | agrees | note |", "|---|---|---|---|---|---|"]
@@ -174,7 +192,7 @@ code("""# the emitted CasADi functions equal the SymPy expressions at a random p
 rng = np.random.default_rng(1)
 p = gm.p_nominal * rng.uniform(0.8, 1.2, gm.p_nominal.size)
 t, w = 1.3e-3, 120.0
-subs = {S.t: t, S.w_in: w} | {S.p[n]: v for n, v in zip(gm.parameter_names, p)}
+subs = {S.t: t, S.w_in: w} | {S.p[n]: v for n, v in zip(gm.parameter_names, p, strict=True)}
 K_sym = np.array(newton.K.subs(subs).evalf(), dtype=float)
 K_cas = np.array(gm.functions["K"](t, p, w))
 print("max |K_casadi - K_sympy| / max |K| =", abs(K_cas - K_sym).max() / abs(K_sym).max())
@@ -185,9 +203,11 @@ md("""## 8. Modal analysis from the generated functions
 mass-normalised, with strain-energy shares per element and the shaft-stiffness sweep with MAC tracking."""),
 code("""from geardyn.runtime.modal import modal_analysis, shaft_stiffness_sweep
 from geardyn.runtime.plots import plot_mode_shapes, plot_shaft_sweep
+
 r = modal_analysis(gm)
 for row in r.table():
-    se = row["strain_energy_share"]; top = max(se, key=se.get)
+    se = row["strain_energy_share"]
+    top = max(se, key=se.get)
     print(f"mode {row['mode']}: {row['frequency_Hz']:8.1f} Hz, largest strain energy in {top} ({100*se[top]:.0f} %)")
 plot_mode_shapes(r, gm)
 plt.show()"""),
@@ -198,7 +218,7 @@ rises by about 19 %."""),
 code("""gm_inline = load_generated("two_stage_inline")
 r_inline = modal_analysis(gm_inline)
 print("mode   reverted    in-line   difference")
-for k, (a, b) in enumerate(zip(r.frequencies_hz, r_inline.frequencies_hz)):
+for k, (a, b) in enumerate(zip(r.frequencies_hz, r_inline.frequencies_hz, strict=True)):
     print(f"{k + 1:>4} {a:8.1f} Hz {b:8.1f} Hz   {100 * (b / a - 1):+6.1f} %")
 assert 0.18 < r_inline.frequencies_hz[1] / r.frequencies_hz[1] - 1 < 0.20"""),
 code("""sw = shaft_stiffness_sweep(gm, np.geomspace(0.25, 4, 121))
