@@ -10,8 +10,9 @@ import numpy as np
 from .dynamics import Response
 
 if TYPE_CHECKING:  # annotations only
+    from geardyn.core.model import GearTrain
+
     from .generated_model import GeneratedModel
-    from .model import GearTrain
 
 
 @dataclass

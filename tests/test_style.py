@@ -18,29 +18,33 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # file (relative to the repository root) -> its owner this session (see issue 11).
 NOT_YET_CLEAN: dict[str, str] = {
+    # derive/ and geardyn/core/ are derivation inputs (geardyn/core/provenance.py): a code edit makes
+    # generated/ stale, so core cleans them together with a regeneration.
     "derive/crosscheck.py": "core",
     "derive/crosscheck_claims.py": "core",
+    "derive/crosscheck_md.py": "core",
     "derive/emit.py": "core",
     "derive/lagrange.py": "core",
     "derive/newton.py": "core",
     "derive/pipeline.py": "core",
     "derive/system.py": "core",
-    "runtime/model.py": "core",
-    # derivation inputs (runtime/provenance.py): any code edit makes generated/ stale, so core cleans them
-    # together with its regeneration.
-    "runtime/gear_body.py": "core",
-    "runtime/gear_geometry.py": "core",
-    "runtime/mesh_stiffness.py": "core",
+    "geardyn/core/checks.py": "core",
+    "geardyn/core/gear_body.py": "core",
+    "geardyn/core/gear_geometry.py": "core",
+    "geardyn/core/kinematics.py": "core",
+    "geardyn/core/loading.py": "core",
+    "geardyn/core/parameters.py": "core",
+    "geardyn/core/validation.py": "core",
     "runtime/design.py": "design",
     "runtime/design_verify.py": "design",
     "notebooks/_build_design_study.py": "design",
     "notebooks/design_study.ipynb": "design",
+    "geardyn/cli_design.py": "design",
     "runtime/dynamics.py": "numerics",
     "runtime/steady_state.py": "numerics",
     "runtime/sweep.py": "numerics",
     "geardyn/cli.py": "numerics",
     "geardyn/cli_dynamics.py": "numerics",
-    "geardyn/cli_design.py": "design",
 }
 
 
