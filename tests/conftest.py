@@ -25,19 +25,28 @@ def any_model(request):
     return load_generated(request.param)
 
 
+class _Derivations(dict):
+    """model name -> (SymbolicTrain, Newton EOM, Lagrange EOM), derived on first use and kept.
+
+    Lazy, so that a test run that needs one model (``-k single_stage``, the fast tier) does not
+    pay for the SymPy derivation of all five.
+    """
+
+    def __missing__(self, name):
+        from geardyn.derive.lagrange import derive_lagrange
+        from geardyn.derive.newton import derive_newton
+        from geardyn.derive.system import SymbolicTrain
+        from geardyn.runtime.model import load_model
+
+        s = SymbolicTrain(load_model(name))
+        self[name] = (s, derive_newton(s), derive_lagrange(s))
+        return self[name]
+
+
 @pytest.fixture(scope="session")
 def symbolic():
-    """Newton and Lagrange derivations of every built-in model (SymPy)."""
-    from geardyn.derive.lagrange import derive_lagrange
-    from geardyn.derive.newton import derive_newton
-    from geardyn.derive.system import SymbolicTrain
-    from geardyn.runtime.model import load_model
-
-    out = {}
-    for name in MODELS:
-        s = SymbolicTrain(load_model(name))
-        out[name] = (s, derive_newton(s), derive_lagrange(s))
-    return out
+    """Newton and Lagrange derivations of the built-in models (SymPy), by model name."""
+    return _Derivations()
 
 
 def test_builtin_models_listed():

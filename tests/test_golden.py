@@ -10,9 +10,11 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from golden.regenerate import golden
 
 
+@pytest.mark.golden
 def test_golden_modal_numbers():
     ref = json.loads((Path(__file__).parent / "golden" / "modal.json").read_text())
     now = golden()

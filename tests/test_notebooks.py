@@ -23,6 +23,7 @@ def test_notebook_is_committed_without_outputs(path):
             assert not c.outputs and c.execution_count is None, f"{path.name}: strip outputs before committing"
 
 
+@pytest.mark.notebook
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.name for p in NOTEBOOKS])
 def test_notebook_executes(path, tmp_path):
     nb = nbformat.read(path, as_version=4)
