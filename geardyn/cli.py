@@ -32,7 +32,16 @@ def _fig_opts(p, out_default=f"./{DEFAULT_REPORT}/<model>"):
     p.add_argument("--no-figures", action="store_true", help="skip the matplotlib figures")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_cli() -> tuple[argparse.ArgumentParser, dict]:
+    """The argument parser and the handlers of every sub-command (built afresh: nothing module-level is changed).
+
+    Returns
+    -------
+    (argparse.ArgumentParser, dict)
+        The parser and ``{sub-command: handler(args) -> exit code}``: the commands of this
+        module (``COMMANDS``) and those the extension modules register.
+    """
+    handlers = dict(COMMANDS)
     ap = argparse.ArgumentParser(prog="geardyn", description="Spur-gear train dynamics: derive, cross-check, emit, analyse.")
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("run", help="main job: derive if stale, cross-check, modal analysis; writes a report folder")
@@ -49,8 +58,13 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("modes", help="natural frequencies, mode shapes, energy shares, shaft-stiffness sweep")
     _common(p); _fig_opts(p)
     for ext in _extensions():
-        COMMANDS.update(ext.register(sub, _common, _fig_opts))
-    return ap
+        handlers.update(ext.register(sub, _common, _fig_opts))
+    return ap, handlers
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``geardyn`` argument parser (see :func:`build_cli`)."""
+    return build_cli()[0]
 
 
 # Sub-command modules: each has register(sub, common, fig_opts) -> {name: handler(args) -> int}
@@ -231,6 +245,7 @@ def cmd_run(args) -> int:
     return 0
 
 
+# the commands of this module (read-only: the extension modules' handlers join them in build_cli)
 COMMANDS = {"run": cmd_run, "derive": cmd_derive, "check": cmd_check, "modes": cmd_modes}
 
 
@@ -241,7 +256,7 @@ EXIT_INTERRUPTED = 130
 
 
 def main(argv=None) -> int:
-    parser = build_parser()
+    parser, handlers = build_cli()
     args = parser.parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # for the report index: which command wrote what
     try:
@@ -251,7 +266,7 @@ def main(argv=None) -> int:
             check_out_dir(args.out, "--out")
         if args.cmd in ("derive", "run") and getattr(args, "generated", None) is not None:
             check_out_dir(args.generated, "--generated")
-        return COMMANDS[args.cmd](args)
+        return handlers[args.cmd](args)
     except GeardynError as exc:
         print(f"geardyn {args.cmd}: error: {exc}", file=sys.stderr)
         return EXIT_INPUT

@@ -311,22 +311,27 @@ def system_matrix(gm: GeneratedModel, t: float, speed: float, p=None) -> np.ndar
     return A
 
 
-_LAM_CACHE: dict = {}
+LAM_CACHE_SIZE = 32  # parameter vectors remembered per model (a design NLP visits many)
 
 
 def max_eigenvalue_modulus(gm: GeneratedModel, speed: float = 1.0, p=None, samples: int = 128) -> float:
     """max |lambda| of the first-order system matrix A(t) over the common period (sampled).
 
     K depends on time only through the mesh phases w_in*t, so the set of A(t) over the
-    common period -- and this maximum -- does not depend on the speed.
+    common period -- and this maximum -- does not depend on the speed.  The value is
+    remembered on the model object itself (the last ``LAM_CACHE_SIZE`` parameter vectors):
+    no module-level state, and it is released with the model.
     """
     p = gm._p(p)
-    key = (id(gm), p.tobytes(), samples)
-    if key not in _LAM_CACHE:
+    cache = gm.__dict__.setdefault("_lam_max", {})
+    key = (p.tobytes(), samples)
+    if key not in cache:
         T = common_period(gm, 1.0)
-        _LAM_CACHE[key] = max(float(np.abs(np.linalg.eigvals(system_matrix(gm, t, 1.0, p))).max())
-                              for t in np.linspace(0.0, T, samples, endpoint=False))
-    return _LAM_CACHE[key]
+        if len(cache) >= LAM_CACHE_SIZE:
+            cache.pop(next(iter(cache)))  # the oldest entry
+        cache[key] = max(float(np.abs(np.linalg.eigvals(system_matrix(gm, t, 1.0, p))).max())
+                         for t in np.linspace(0.0, T, samples, endpoint=False))
+    return cache[key]
 
 
 def common_period(gm: GeneratedModel, speed: float) -> float:

@@ -14,12 +14,20 @@ from __future__ import annotations
 
 import math
 import os
+import pickle
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .dynamics import Engine, LoadBasis, StaticLoad, check_speed, contact_loss, static_load
-from .errors import ModelError, Problem
+from .dynamics import (
+    Engine,
+    LoadBasis,
+    StaticLoad,
+    check_speed,
+    contact_loss,
+    static_load,
+)
+from .errors import ModelError, Problem, SolverError
 from .generated_model import GeneratedModel
 from .limits import check_budget, check_size, rk4_seconds
 from .modal import modal_analysis, modal_damping_ratios, shaft_multiplier_params
@@ -108,7 +116,7 @@ def _solve_speed(gm, eng, w, load, p, x_guess, tol):
     r = periodic_solution(gm, eng, w, load, p, tol, "extrapolation", guess=x_guess, outputs=("F",), max_iter=10)
     ld = r["load"]
     F = _period_forces(gm, r["x0"], r["traced"], p, w, ld.u) if r["traced"] is not None else None
-    T, h, N = r["grid"]
+    N = r["grid"][2]
     return r["z"], F, ld, {"rho": r["rho"], "stable": bool(r["stable"]), "periodicity_error": r["err"],
                                "method": "monodromy" if r["multipliers"] is not None else "extrapolation",
                                "passes": r["iterations"], "steps_per_period": N, "multipliers_exact": r["multipliers"] is not None,
@@ -140,12 +148,66 @@ def _run_block(gm, speeds, load, p, tol, backend):
     return out
 
 
-def _worker(args):
-    gm, speeds, load, p, tol, backend = _WORK["gm"], *args
-    return _run_block(gm, speeds, load, p, tol, backend)
+def _worker_loop(gm, tasks, results, load, p, tol, backend):
+    """A forked sweep worker: solve the speed blocks from `tasks` until a None, put each block's results.
+
+    `gm` (with its compiled engine) reaches the worker through the fork itself (the process
+    arguments of the fork start method are inherited, not pickled); only speeds and reduced
+    results cross the queues.
+    """
+    while True:
+        task = tasks.get()
+        if task is None:
+            return
+        i, speeds = task
+        try:
+            results.put((i, "ok", _run_block(gm, speeds, load, p, tol, backend)))
+        except BaseException as exc:  # noqa: BLE001 - handed to the parent, which raises it
+            try:
+                pickle.dumps(exc)  # the queue pickles in a background thread, where a failure would be lost
+            except Exception:  # noqa: BLE001 - an exception that does not pickle: its text is kept
+                exc = SolverError(f"a sweep worker failed: {type(exc).__name__}: {exc}")
+            results.put((i, "error", exc))
+            return
 
 
-_WORK: dict = {}
+def _run_forked(ctx, gm, blocks, workers, load, p, tol, backend, on_block):
+    """Solve `blocks` (lists of speeds) on `workers` forked processes; on_block(results of one block) as they arrive."""
+    import queue
+
+    tasks, results = ctx.Queue(), ctx.Queue()
+    for i, b in enumerate(blocks):
+        tasks.put((i, b))
+    for _ in range(workers):
+        tasks.put(None)
+    procs = [ctx.Process(target=_worker_loop, args=(gm, tasks, results, load, p, tol, backend), daemon=True)
+             for _ in range(workers)]
+    for pr in procs:
+        pr.start()
+    try:
+        pending = len(blocks)
+        while pending:
+            try:
+                _, status, part = results.get(timeout=1.0)
+            except queue.Empty:
+                dead = [pr for pr in procs if pr.exitcode not in (None, 0)]
+                if dead or all(pr.exitcode is not None for pr in procs):
+                    code = dead[0].exitcode if dead else 0
+                    raise SolverError(f"a sweep worker process ended unexpectedly (exit code {code}): "
+                                      f"no result for {pending} block(s) of speeds") from None
+                continue
+            if status == "error":
+                raise part
+            on_block(part)
+            pending -= 1
+        for pr in procs:
+            pr.join()
+    finally:
+        for pr in procs:
+            if pr.is_alive():
+                pr.terminate()
+                pr.join()
+        tasks.close(); results.close()
 
 
 @dataclass
@@ -260,21 +322,22 @@ def speed_sweep(gm: GeneratedModel, speeds=None, w_min: float = 10.0, w_max: flo
         except ValueError:
             ctx = None
         if ctx is not None:
-            _WORK["gm"] = gm
             # small sub-blocks so that progress can be reported
             sub = []
             for b in blocks:
                 nb = max(1, len(b) // 10)
                 sub += [b[i:i + nb] for i in range(0, len(b), nb)]
-            done = 0
-            with ctx.Pool(workers) as pool:
-                for part in pool.imap_unordered(_worker, [(s, load, p, tol, backend) for s in sub]):
-                    for w, red, info in part:
-                        results[w] = (red, info)
-                    done += len(part)
-                    if progress:
-                        progress(done, len(speeds))
-            _WORK.clear()
+
+            done = [0]
+
+            def on_block(part):
+                for w, red, info in part:
+                    results[w] = (red, info)
+                done[0] += len(part)
+                if progress:
+                    progress(done[0], len(speeds))
+
+            _run_forked(ctx, gm, sub, workers, load, p, tol, backend, on_block)
         else:
             workers = 1
     if workers == 1:
