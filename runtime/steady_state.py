@@ -22,11 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import (Engine, Response, StaticLoad, check_rk4_run, check_speed, max_eigenvalue_modulus, static_load,
-                       transmission_error, with_wind_up_scale)
-from .dynamics import period_grid as _period_grid
+from .engine import Engine
 from .errors import SolverError
 from .generated_model import GeneratedModel
+from .load import StaticLoad, static_load, with_wind_up_scale
+from .response import Response, transmission_error
+from .timegrid import check_rk4_run, check_speed, max_eigenvalue_modulus
+from .timegrid import period_grid as _period_grid
 
 
 @dataclass

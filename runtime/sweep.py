@@ -19,18 +19,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .dynamics import (
-    Engine,
-    LoadBasis,
-    StaticLoad,
-    check_speed,
-    contact_loss,
-    static_load,
-)
+from .engine import Engine
 from .errors import ModelError, Problem, SolverError
 from .generated_model import GeneratedModel
 from .limits import check_budget, check_size, rk4_seconds
+from .load import LoadBasis, StaticLoad, static_load
 from .modal import modal_analysis, modal_damping_ratios, shaft_multiplier_params
+from .response import contact_loss
+from .steady_state import _period_forces, periodic_solution, periodic_steady_state
+from .timegrid import check_speed, common_period, max_eigenvalue_modulus, max_step
 from .units import range_problem
 
 N_HARMONICS = 5
@@ -111,8 +108,6 @@ def _solve_speed(gm, eng, w, load, p, x_guess, tol):
     x_guess: warm start [x0; c] (steady_state.periodic_solution), or None.
     Returns ([x0; c], F over [0, T) or None, solved load, info).
     """
-    from .steady_state import _period_forces, periodic_solution
-
     r = periodic_solution(gm, eng, w, load, p, tol, "extrapolation", guess=x_guess, outputs=("F",), max_iter=10)
     ld = r["load"]
     F = _period_forces(gm, r["x0"], r["traced"], p, w, ld.u) if r["traced"] is not None else None
@@ -366,8 +361,6 @@ def _check_sweep_time(gm, eng, speeds, p, workers, passes: float = 4.0):
     A speed typically takes `passes` traced periods (extrapolated shooting); the
     monodromy fallback costs more, so this is a lower estimate of the worst case.
     """
-    from .dynamics import common_period, max_eigenvalue_modulus, max_step
-
     lam = max_eigenvalue_modulus(gm, 1.0, p)
     steps = float(sum(common_period(gm, float(w)) / max_step(gm, float(w), p, lam) for w in speeds))
     sec = rk4_seconds(steps * passes, 2 * gm.n, eng.backend) / max(1, min(workers, os.cpu_count() or 1))
@@ -518,8 +511,6 @@ def stiffness_study(gm: GeneratedModel, speed: float = 120.0, multipliers=None, 
     gears the shaft joins (their bearing forces, the shaft shear force and torque) and
     the mesh forces, mean and fluctuation; and the amplitudes of f_m2 and its harmonics.
     """
-    from .steady_state import periodic_steady_state
-
     w = check_speed(speed)
     if not gm.train.shafts:
         raise ModelError([Problem("shafts", "(none)", "the model has no shaft", "use a model with a [shafts.*] table")], gm.train.name)

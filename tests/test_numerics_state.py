@@ -75,3 +75,38 @@ def test_a_worker_failure_is_raised_in_the_parent():
     load.u = load.u * np.nan  # a NaN input: the integration blows up at once
     with pytest.raises(SolverError, match="blew up"):
         sweep.speed_sweep(gm, speeds=[100.0, 120.0, 140.0], load=load, workers=2)
+
+
+# ----------------------------------------------------------------------------- import cycles
+NUMERIC_MODULES = ("dynamics", "load", "timegrid", "engine", "response", "steady_state", "sweep", "modal", "campbell",
+                   "spectra")
+
+
+def _runtime_imports() -> dict:
+    """module -> runtime modules it imports (module level and inside functions; TYPE_CHECKING blocks left out)."""
+    import ast
+    from pathlib import Path
+
+    import geardyn.runtime as rt
+
+    graph = {}
+    for f in Path(rt.__file__).parent.glob("*.py"):
+        tree = ast.parse(f.read_text())
+        skip = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+                for b in node.body for n in ast.walk(b)}
+        graph[f.stem] = {n.module.split(".")[0] for n in ast.walk(tree)
+                         if isinstance(n, ast.ImportFrom) and n.level == 1 and n.module and id(n) not in skip}
+    return graph
+
+
+def test_the_numeric_modules_import_without_a_cycle():
+    graph = _runtime_imports()
+    assert "steady_state" in graph["dynamics"] and "dynamics" not in graph["steady_state"]
+    for start in NUMERIC_MODULES:
+        seen, todo = set(), list(graph.get(start, ()))
+        while todo:
+            m = todo.pop()
+            assert m != start, f"{start} imports itself through {sorted(seen)}"
+            if m not in seen:
+                seen.add(m)
+                todo.extend(graph.get(m, ()))

@@ -1,0 +1,225 @@
+"""The compiled RK4 engine: one CasADi ``mapaccum`` per chunk of steps, code-generated to C.
+
+See :mod:`runtime.dynamics` (integrator) and docs/dynamics.md.  The shared library is kept in
+a user cache directory (``$GEARDYN_CACHE`` or ``~/.cache/geardyn``; never in the repository);
+without a C compiler the same functions run in CasADi's virtual machine.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from .errors import ModelError, Problem, SolverError
+from .generated_model import GeneratedModel
+
+CHUNK = 1024  # RK4 steps per compiled call
+BLOWUP_FACTOR = 1e6  # |x| above this times the static scale = blow-up
+_CODE_VERSION = "rk4-v7"
+
+
+# --------------------------------------------------------------------------
+# compiled RK4 engine
+# --------------------------------------------------------------------------
+def c_compiler() -> str | None:
+    """Path of a C compiler ($CC, gcc or cc), or None.  GEARDYN_NO_COMPILER=1 forces None."""
+    if os.environ.get("GEARDYN_NO_COMPILER", "") not in ("", "0"):
+        return None
+    for c in (os.environ.get("CC"), "gcc", "cc"):
+        if c and shutil.which(c):
+            return shutil.which(c)
+    return None
+
+
+def cache_dir() -> Path:
+    d = os.environ.get("GEARDYN_CACHE")
+    if d:
+        return Path(d)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "geardyn"
+
+
+def _notice(msg):
+    """One line on stderr (an Engine is built once per model object, so this prints once per model)."""
+    print(f"geardyn: {msg}", file=sys.stderr)
+
+
+class Engine:
+    """RK4 chunk functions for one generated model: compiled C (default) or CasADi VM.
+
+    Functions (each advances ``chunk`` steps from t0 with step h):
+      trace(x0, t0, h, p, w, u) -> (x_end, X[2n x c], D[ne x c], F[ne x c])   states and element
+                                     deflections/forces after every step
+      mono(X0[2n x (2n+1)], t0, h, p, w, u) -> X_end   the state-transition matrix and the
+                                     particular solution of the affine system (monodromy)
+    """
+
+    def __init__(self, gm: GeneratedModel, backend: str = "auto", chunk: int = CHUNK):
+        self.gm, self.chunk = gm, int(chunk)
+        n, ne = gm.n, len(gm.elements)
+        self.nx, self.ne = 2 * n, ne
+        self.np_, self.nu = len(gm.parameter_names), max(len(gm.input_names), 1)
+        fx, fel = gm.functions["xdot"], gm.functions["elements"]
+        x = ca.SX.sym("x", self.nx)
+        t, h, w = ca.SX.sym("t"), ca.SX.sym("h"), ca.SX.sym("w")
+        p, u = ca.SX.sym("p", self.np_), ca.SX.sym("u", self.nu)
+        f = lambda tt, xx: fx(tt, xx, p, w, u)
+        k1 = f(t, x); k2 = f(t + h / 2, x + h / 2 * k1); k3 = f(t + h / 2, x + h / 2 * k2); k4 = f(t + h, x + h * k3)
+        xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        d_, _, F_, _ = fel(t + h, xn, p, w, u)
+        # affine system xdot = A(t) x + b(t): the monodromy step on [Phi | x_p]
+        X = ca.SX.sym("X", self.nx, self.nx + 1)
+        xs = ca.SX.sym("xs", self.nx)
+        ex = fx(t, xs, p, w, u)
+        A = ca.jacobian(ex, xs)
+        b = ca.substitute(ex, xs, ca.DM.zeros(self.nx))
+        fa = ca.Function("fa", [t, X, p, w, u], [ca.mtimes(A, X) + ca.horzcat(ca.SX.zeros(self.nx, self.nx), b)])
+        g = lambda tt, XX: fa(tt, XX, p, w, u)
+        K1 = g(t, X); K2 = g(t + h / 2, X + h / 2 * K1); K3 = g(t + h / 2, X + h / 2 * K2); K4 = g(t + h, X + h * K3)
+        Xn = X + h / 6 * (K1 + 2 * K2 + 2 * K3 + K4)
+        # hoist what depends only on the per-run constants (p, w, u, h) out of the step loop,
+        # after common-subexpression elimination (RK4 stages share their trig terms)
+        par = ca.vertcat(p, w, u, h)
+        e1, s1_, v1 = ca.extract_parametric(ca.cse(ca.vertcat(xn, d_, F_)), par)
+        e2, s2_, v2 = ca.extract_parametric(ca.cse(ca.vec(Xn)), par)
+        S1, S2 = ca.vcat(s1_), ca.vcat(s2_)
+        pre1 = ca.Function("pre1", [p, w, u, h], [ca.vcat(v1)])
+        pre2 = ca.Function("pre2", [p, w, u, h], [ca.vcat(v2)])
+        nx, ne = self.nx, self.ne
+        step = ca.Function("step", [x, t, S1, p, w, u, h], [e1[:nx], e1[nx:nx + ne], e1[nx + ne:]], {"cse": True})
+        mstep = ca.Function("mstep", [X, t, S2, p, w, u, h], [ca.reshape(e2, nx, nx + 1)], {"cse": True})
+        c = self.chunk
+        # the chunk wrappers are MX so that mapaccum/fold stay loops (an SX wrapper would unroll them)
+        xM, tM, hM, wM = ca.MX.sym("x", self.nx), ca.MX.sym("t"), ca.MX.sym("h"), ca.MX.sym("w")
+        pM, uM, XM = ca.MX.sym("p", self.np_), ca.MX.sym("u", self.nu), ca.MX.sym("X", self.nx, self.nx + 1)
+        tk = tM + hM * ca.DM(np.arange(c)).T  # 1 x c
+        R = lambda v, k=c: ca.repmat(v, 1, k)
+        P1, P2 = pre1(pM, wM, uM, hM), pre2(pM, wM, uM, hM)
+        acc = step.mapaccum("acc", c)
+        xe, dd, FF = acc(xM, tk, R(P1), R(pM), R(wM), R(uM), R(hM))
+        ins, inn = [xM, tM, hM, pM, wM, uM], ["x0", "t0", "h", "p", "w", "u"]
+        trace = ca.Function(f"trace{c}", ins, [xe[:, -1], xe, dd, FF], inn, ["x_end", "X", "D", "F"])
+        macc = mstep.fold(c)
+        mono = ca.Function(f"mono{c}", [XM] + ins[1:], [macc(XM, tk, R(P2), R(pM), R(wM), R(uM), R(hM))], ["X0"] + inn[1:], ["X_end"])
+        o1 = step(xM, tM, P1, pM, wM, uM, hM)
+        s1 = ca.Function("trace1", ins, [o1[0], o1[0], o1[1], o1[2]])
+        m1 = ca.Function("mono1", [XM] + ins[1:], [mstep(XM, tM, P2, pM, wM, uM, hM)])
+        self.backend = "vm"
+        funs = {"trace": trace, "mono": mono, "trace1": s1, "mono1": m1}
+        if backend not in ("auto", "compiled", "vm"):
+            raise ModelError([Problem("backend", backend, "unknown integrator backend", "use auto, compiled or vm")], "integrator")
+        cc = c_compiler() if backend in ("auto", "compiled") else None
+        if backend in ("auto", "compiled") and cc is None:
+            _notice("no C compiler found (gcc/cc): using the slower CasADi virtual-machine integrator")
+        if cc is not None:
+            try:
+                funs = self._compile(funs, cc)
+                self.backend = "compiled"
+            except (OSError, subprocess.SubprocessError, RuntimeError) as exc:
+                _notice(f"compiling the integrator failed ({str(exc).splitlines()[0][:120]}): using the CasADi VM")
+        self.funs = funs
+
+    @classmethod
+    def get(cls, gm: GeneratedModel, backend: str = "auto") -> Engine:
+        # cached on the model object itself: no module-level state
+        cache = gm.__dict__.setdefault("_engines", {})
+        key = (backend, c_compiler() is not None)
+        if key not in cache:
+            cache[key] = cls(gm, backend)
+        return cache[key]
+
+    def _compile(self, funs, cc):
+        h = hashlib.sha256((self.gm.manifest.get("input_hash", "") + self.gm.train.name + _CODE_VERSION
+                            + ca.__version__ + str(self.chunk)).encode()).hexdigest()[:16]
+        name = f"geardyn_{self.gm.train.name}_{h}"
+        d = cache_dir() / "rk4"
+        so = d / f"{name}.so"
+        if not so.is_file():
+            d.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(prefix="geardyn-cg-") as td:
+                cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+                for f in funs.values():
+                    cg.add(f)
+                cg.generate(td + os.sep)
+                tmp_so = Path(td) / f"{name}.so"
+                subprocess.run([cc, "-O2", "-fPIC", "-shared", "-o", str(tmp_so), str(Path(td) / f"{name}.c"), "-lm"],
+                               check=True, capture_output=True, timeout=300)
+                part = d / f"{name}.so.{os.getpid()}.part"
+                shutil.copy2(tmp_so, part)
+                os.replace(part, so)
+        return {k: ca.external(f.name(), str(so)) for k, f in funs.items()}
+
+    # ---- drivers ---------------------------------------------------------
+    def _buffers(self, key):
+        """Zero-copy call of a chunk function: numpy arrays bound as its input/output memory."""
+        cache = self.__dict__.setdefault("_bufs", {})
+        if key not in cache:
+            f = self.funs[key]
+            buf, ev = f.buffer()
+            args = [np.zeros(f.size1_in(i) * f.size2_in(i)) for i in range(f.n_in())]
+            for i, a in enumerate(args):
+                buf.set_arg(i, memoryview(a))
+            cache[key] = (buf, ev, args)
+        return cache[key]
+
+    def run_trace(self, x0, t0, h, nsteps, p, w, u, scale=1.0, keep=True, outputs=("X", "D", "F")):
+        """nsteps RK4 steps.  Returns (x_end, X[nsteps x 2n], D[nsteps x ne], F[nsteps x ne]) after every step."""
+        c = self.chunk
+        nsteps = int(nsteps)
+        out = {"X": np.empty((nsteps, self.nx)), "D": np.empty((nsteps, self.ne)), "F": np.empty((nsteps, self.ne))}
+        scratch = {k: (np.empty((c, v.shape[1])), np.empty((1, v.shape[1]))) for k, v in out.items()}
+        xend = np.empty(self.nx)
+        lim = BLOWUP_FACTOR * max(scale, 1e-30)
+        k = 0
+        for key in ("trace", "trace1"):
+            buf, ev, args = self._buffers(key)
+            args[0][:] = x0 if k == 0 else xend
+            args[2][0] = h; args[3][:] = p; args[4][0] = w; args[5][:len(u)] = u
+            step = c if key == "trace" else 1
+            buf.set_res(0, memoryview(xend))
+            while nsteps - k >= step:
+                for i, nm in enumerate(("X", "D", "F")):
+                    dst = out[nm][k:k + step] if (keep and nm in outputs) else scratch[nm][0 if step == c else 1]
+                    buf.set_res(i + 1, memoryview(dst))
+                args[1][0] = t0 + k * h
+                ev()
+                k += step
+                args[0][:] = xend
+                if not np.all(np.isfinite(xend)) or np.abs(xend).max() > lim:
+                    raise SolverError(f"the integration blew up at t = {t0 + k * h:.6g} s "
+                                      f"({'NaN/Inf' if not np.all(np.isfinite(xend)) else f'|x| = {np.abs(xend).max():.3g}'}): "
+                                      "the response is unbounded (parametric instability) or the step is too large; "
+                                      "it is not a result")
+        if not keep:
+            return xend.copy(), None, None, None
+        return xend.copy(), out["X"], out["D"], out["F"]
+
+    def run_mono(self, t0, h, nsteps, p, w, u):
+        """State-transition matrix Phi and particular solution x_p (from x=0) over nsteps."""
+        c = self.chunk
+        nx = self.nx
+        X = np.zeros((nx + 1, nx))  # C-order (nx+1, nx) == column-major (nx, nx+1)
+        X[:nx, :] = np.eye(nx)
+        k = 0
+        for key in ("mono", "mono1"):
+            buf, ev, args = self._buffers(key)
+            res = np.empty_like(X)
+            buf.set_res(0, memoryview(res))
+            args[2][0] = h; args[3][:] = p; args[4][0] = w; args[5][:len(u)] = u
+            step = c if key == "mono" else 1
+            while nsteps - k >= step:
+                args[0][:] = X.ravel()
+                args[1][0] = t0 + k * h
+                ev()
+                X[:] = res
+                k += step
+        if not np.all(np.isfinite(X)):
+            raise SolverError("the monodromy integration returned NaN/Inf")
+        return X[:nx, :].T.copy(), X[nx, :].copy()
