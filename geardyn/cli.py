@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -81,12 +80,13 @@ def _extensions():
 
 
 def _emit(args, data: dict, text: str):
+    from geardyn.runtime import jsonout
     from geardyn.runtime.finite import check_finite
 
-    check_finite(data, f"geardyn {args.cmd}")
     if args.json:
-        print(json.dumps(data, indent=2, default=float))
+        print(jsonout.dumps(data, f"geardyn {args.cmd}"))
     else:
+        check_finite(data, f"geardyn {args.cmd}")
         print(text)
 
 
@@ -144,46 +144,25 @@ def cmd_check(args) -> int:
 def _modes(args, out: Path, progress_label="shaft sweep"):
     from geardyn.runtime.generated_model import load_generated
     from geardyn.runtime.progress import Progress
-    from geardyn.runtime.report import write_modal_report
+    from geardyn.runtime.report import source_table, write_modal_report
 
     gm = load_generated(args.model, args.generated)
-    src = None
-    cc = gm.directory / "crosscheck.json"
-    if cc.is_file():
-        t3 = json.loads(cc.read_text())["table3"]
-        src = {}
-        for r in t3:
-            src.setdefault(r["multiplier"], []).append(r["source_Hz"])
     prog = Progress(progress_label, 161, enabled=not args.json)
-    rep = write_modal_report(gm, out, figures=not args.no_figures, progress=prog, source_table=src)
+    rep = write_modal_report(gm, out, figures=not args.no_figures, progress=prog, source_table=source_table(gm))
     return gm, rep
-
-
-def _modes_text(rep) -> str:
-    L = [f"{'mode':>4} {'frequency':>14}  dominant coordinate   largest strain-energy share"]
-    for m in rep["modes"]:
-        se = m["strain_energy_share"]
-        top = max(se, key=se.get)
-        L.append(f"{m['mode']:>4} {m['frequency_Hz']:>11.1f} Hz  {m['dominant_coordinate']:<20} "
-                 + ("rigid body" if m["rigid_body"] else f"{top} ({100 * se[top]:.0f} %)"))
-    if "shaft_study_Hz" in rep:
-        st = rep["shaft_study_Hz"]
-        L.append("shaft-stiffness multiplier:    0.25x          1x          4x")
-        for k in range(len(st["1.0"])):
-            L.append(f"  mode {k + 1}:               {st['0.25'][k]:>8.1f} Hz {st['1.0'][k]:>8.1f} Hz {st['4.0'][k]:>8.1f} Hz")
-    return "\n".join(L)
 
 
 def cmd_modes(args) -> int:
     from geardyn.runtime.model import load_model
+    from geardyn.runtime.report import modes_text
     from geardyn.runtime.report_index import ReportSection
 
     train = load_model(args.model)
     out = args.out or Path(DEFAULT_REPORT) / train.name
     with ReportSection.for_command(args, out, train):
-        gm, rep = _modes(args, out)
+        _, rep = _modes(args, out)
     rep.pop("_result", None)
-    _emit(args, rep, _modes_text(rep) + f"\nreport: {out.resolve()}")
+    _emit(args, rep, modes_text(rep) + f"\nreport: {out.resolve()}")
     return 0
 
 
@@ -191,11 +170,11 @@ def cmd_run(args) -> int:
     from geardyn.runtime.generated_model import model_dir, staleness
     from geardyn.runtime.model import load_model
     from geardyn.runtime.report_index import ReportSection
+    from geardyn.runtime.report_run import run_report
 
     t0 = time.perf_counter()
     train = load_model(args.model)
-    d = model_dir(train, args.generated)
-    reasons = staleness(train, d)
+    reasons = staleness(train, model_dir(train, args.generated))
     derived = False
     if reasons:
         from geardyn.derive.pipeline import run_derive
@@ -207,40 +186,8 @@ def cmd_run(args) -> int:
     out = args.out or Path(DEFAULT_REPORT) / train.name
     with ReportSection.for_command(args, out, train) as section:
         gm, rep = _modes(args, out)
-        rep.pop("_result", None)
-        cc = None
-        for f in ("crosscheck.md", "crosscheck.json", "equations.md", "manifest.json"):
-            if (gm.directory / f).is_file():
-                shutil.copy2(gm.directory / f, out / f)
-        if (gm.directory / "crosscheck.json").is_file():
-            cc = json.loads((gm.directory / "crosscheck.json").read_text())
-        # the later capabilities add their parts to the same report
-        from geardyn.cli_dynamics import fmt_factor, write_dynamics_report
-        from geardyn.cli_mesh import write_mesh_report
-
-        dyn = write_dynamics_report(gm, out, progress=not args.json)
-        parts = {"dynamics_at_120_rad_s": dyn["simulation_120_rad_s"]["meshes"],
-                 "critical_speeds": dyn["sweep"].get("critical_speeds"),
-                 "contact_loss_speed_ranges_rad_s": dyn["sweep"].get("contact_loss_speed_ranges_rad_s")}
-        mesh = write_mesh_report(train, out, figures=not args.no_figures, generated_root=args.generated)
-        parts["mesh_stiffness_from_geometry"] = {m: {"mean": d["mean"], "contact_ratio": d["contact_ratio"],
-                                                     "iso_to_pe_mean_ratio": d["iso_to_pe_mean_ratio"]}
-                                                 for m, d in mesh["meshes"].items()}
-        summary = {"model": train.name, "report_dir": str(out.resolve()), "derived_now": derived,
-                   "wall_time_s": time.perf_counter() - t0, "modes": rep["modes"],
-                   "shaft_study_Hz": rep.get("shaft_study_Hz"), "crosscheck_findings": cc["findings"] if cc else None,
-                   **parts}
-        if cc and cc.get("findings"):
-            section.notes = ["Cross-check findings:", ""] + [f"{i + 1}. {x}" for i, x in enumerate(cc["findings"])]
-    text = "\n".join([f"geardyn: model '{train.name}' ({'derived now' if derived else 'generated model up to date'})",
-                      _modes_text(rep)]
-                     + ([f"cross-check: {len(cc['findings'])} findings (see crosscheck.md)"] if cc else [])
-                     + [f"dynamics at 120 rad/s (mean {m} load {dyn['simulation_120_rad_s']['meshes'][m]['force_N']['reference']:.0f} N): "
-                        f"dynamic factor {fmt_factor(dyn['simulation_120_rad_s']['meshes'][m]['force_N']['dynamic_factor'])}"
-                        for m in list(gm.meshes)[:1]]
-                     + [f"CONTACT LOSS at {a:.1f}-{b:.1f} rad/s (min dynamic mesh force <= 0): the linear model is invalid there"
-                        for a, b in dyn["sweep"]["contact_loss_speed_ranges_rad_s"]]
-                     + [f"report written to: {out.resolve()}"])
+        summary, text, section.notes = run_report(gm, train, rep, out, derived, figures=not args.no_figures,
+                                                  generated_root=args.generated, progress=not args.json, t0=t0)
     _emit(args, summary, text)
     return 0
 

@@ -6,10 +6,16 @@ from pathlib import Path
 
 import numpy as np
 
+from . import jsonout
 from .finite import check_finite
 from .generated_model import GeneratedModel
 from .layout import train_layout
-from .modal import frequency_sensitivities, modal_analysis, shaft_multiplier_params, shaft_stiffness_sweep
+from .modal import (
+    frequency_sensitivities,
+    modal_analysis,
+    shaft_multiplier_params,
+    shaft_stiffness_sweep,
+)
 
 
 def modal_report(model: GeneratedModel, progress=None) -> dict:
@@ -119,7 +125,12 @@ def modal_figures(r, model: GeneratedModel, sw=None, source_table=None) -> dict:
     import matplotlib.pyplot as plt
 
     from .plot_layout import grow_to_fit
-    from .plots import plot_layout, plot_mode_shapes, plot_shaft_sweep, plot_strain_energy
+    from .plots import (
+        plot_layout,
+        plot_mode_shapes,
+        plot_shaft_sweep,
+        plot_strain_energy,
+    )
 
     figs = {}
     _, ax = plt.subplots(figsize=(6, 5), dpi=FIG_DPI)
@@ -151,7 +162,7 @@ def write_modal_report(model: GeneratedModel, out: Path, figures: bool = True, p
     rep = modal_report(model, progress=progress)
     r, sw = rep.pop("_result"), rep.pop("_sweep", None)
     check_finite(rep, f"modal analysis of {model.train.name}")
-    (out / "modes.json").write_text(json.dumps(rep, indent=2) + "\n")
+    jsonout.write(out / "modes.json", rep, f"modal analysis of {model.train.name}")
     (out / "modes.md").write_text(modal_markdown(rep))
     if figures:
         import matplotlib.pyplot as plt
@@ -161,3 +172,30 @@ def write_modal_report(model: GeneratedModel, out: Path, figures: bool = True, p
             plt.close(fig)
     rep["_result"] = r
     return rep
+
+
+def modes_text(rep) -> str:
+    """The modal table of ``geardyn modes`` / ``geardyn run``: frequency (Hz), dominant coordinate, largest strain-energy share."""
+    L = [f"{'mode':>4} {'frequency':>14}  dominant coordinate   largest strain-energy share"]
+    for m in rep["modes"]:
+        se = m["strain_energy_share"]
+        top = max(se, key=se.get)
+        L.append(f"{m['mode']:>4} {m['frequency_Hz']:>11.1f} Hz  {m['dominant_coordinate']:<20} "
+                 + ("rigid body" if m["rigid_body"] else f"{top} ({100 * se[top]:.0f} %)"))
+    if "shaft_study_Hz" in rep:
+        st = rep["shaft_study_Hz"]
+        L.append("shaft-stiffness multiplier:    0.25x          1x          4x")
+        for k in range(len(st["1.0"])):
+            L.append(f"  mode {k + 1}:               {st['0.25'][k]:>8.1f} Hz {st['1.0'][k]:>8.1f} Hz {st['4.0'][k]:>8.1f} Hz")
+    return "\n".join(L)
+
+
+def source_table(gm: GeneratedModel) -> dict | None:
+    """The source's Table 3 frequencies (Hz) by shaft-stiffness multiplier, from the generated cross-check (None: no source)."""
+    cc = gm.directory / "crosscheck.json"
+    if not cc.is_file():
+        return None
+    src = {}
+    for row in json.loads(cc.read_text())["table3"]:
+        src.setdefault(row["multiplier"], []).append(row["source_Hz"])
+    return src

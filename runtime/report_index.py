@@ -20,6 +20,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Self
 
+from .jsonout import versioned
+
 INDEX = "index.md"
 LEDGER = ".geardyn-report.json"
 _OWN = {INDEX, LEDGER}
@@ -115,7 +117,7 @@ class ReportSection:
             sections.append({"command": command_line(self.argv), "time": datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
                              "model": self.model, "model_hash": self.model_hash, "files": self.written,
                              "notes": self.notes, "failed": failed})
-        _write_text_atomic(self.out / LEDGER, json.dumps({"sections": sections}, indent=1) + "\n")
+        _write_text_atomic(self.out / LEDGER, json.dumps(versioned({"sections": sections}), indent=1) + "\n")
         _write_text_atomic(self.out / INDEX, index_markdown(self.out, sections, after))
         return self.written
 

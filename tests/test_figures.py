@@ -178,7 +178,7 @@ def _synthetic_sweep(peaks, meshes=("S1", "S2"), orders=None, fn=(900.0, 1200.0,
 
 
 def _sweep_and_campbell(sw):
-    from geardyn.cli_dynamics import sweep_figures
+    from geardyn.runtime.report_dynamics import sweep_figures
 
     return sweep_figures(sw)
 
@@ -266,7 +266,7 @@ def _check_all(figs, expected):
 
 
 def test_default_sweep_figures_readable(default_sweep):
-    from geardyn.cli_dynamics import sweep_figures
+    from geardyn.runtime.report_dynamics import sweep_figures
     from geardyn.runtime.sweep import stiffness_study
 
     study = stiffness_study(load_generated("two_stage"), 120.0)
@@ -275,8 +275,8 @@ def test_default_sweep_figures_readable(default_sweep):
 
 # ---------------------------------------------------------------- every other figure of `geardyn run`
 def test_simulate_figures_readable():
-    from geardyn.cli_dynamics import simulate_figures
     from geardyn.runtime.dynamics import simulate
+    from geardyn.runtime.report_dynamics import simulate_figures
 
     gm = load_generated("two_stage")
     res = simulate(gm, 120.0, mesh_periods=200, x0="steady")
@@ -315,8 +315,8 @@ def test_mode_shape_legend_names_the_bars():
 
 def test_mesh_figures_readable_and_no_wrap_segment():
     """One x axis per quantity, and the mesh-stiffness curve is one cycle: no segment back from f -> 1 to f = 0."""
-    from geardyn.cli_mesh import compute_mesh_stiffness, mesh_figures
     from geardyn.runtime.model import load_model
+    from geardyn.runtime.report_mesh import compute_mesh_stiffness, mesh_figures
 
     _, results = compute_mesh_stiffness(load_model("two_stage"))
     figs = mesh_figures(results)

@@ -107,7 +107,7 @@ def test_bad_bore_ratio(tmp_path, capsys, bad):
 
 
 def test_write_mesh_report_api(tmp_path):
-    from geardyn.cli_mesh import write_mesh_report
+    from geardyn.runtime.report_mesh import write_mesh_report
 
     rep = write_mesh_report("single_stage", tmp_path, bore_ratio=0.5, figures=False)
     assert list(rep["meshes"]) == ["S1"]
