@@ -9,6 +9,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.signal
 
 from .errors import ModelError, Problem, SolverError
 from .generated_model import GeneratedModel
@@ -44,14 +47,27 @@ class ModalResult:
 
 
 def generalized_eig(K: np.ndarray, M: np.ndarray):
-    """Symmetric-definite K phi = lambda M phi via Cholesky of M. Returns (lambda, Phi)."""
-    L = np.linalg.cholesky(M)
-    Li = np.linalg.inv(L)
-    A = Li @ K @ Li.T
-    A = 0.5 * (A + A.T)
-    lam, V = np.linalg.eigh(A)
-    Phi = Li.T @ V
-    return lam, Phi
+    """Symmetric-definite ``K phi = lambda M phi`` (LAPACK through ``scipy.linalg.eigh``).
+
+    Parameters
+    ----------
+    K, M : numpy.ndarray, shape (n, n)
+        Stiffness and mass matrices (symmetrised here; M positive definite).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        Eigenvalues lambda (ascending; (rad/s)^2 for K in N/m and M in kg) and the
+        mass-normalised eigenvectors as columns (``Phi^T M Phi = I``).
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        M is not positive definite, or LAPACK did not converge.
+    """
+    K = np.asarray(K, dtype=float)
+    M = np.asarray(M, dtype=float)
+    return scipy.linalg.eigh(0.5 * (K + K.T), 0.5 * (M + M.T))
 
 
 def modal_analysis(model: GeneratedModel, p=None) -> ModalResult:
@@ -153,6 +169,25 @@ def mac(A: np.ndarray, B: np.ndarray, M: np.ndarray) -> np.ndarray:
     return num / den
 
 
+def track_modes(mac_matrix: np.ndarray) -> np.ndarray:
+    """The assignment of the previous step's mode families to this step's modes with the largest total MAC.
+
+    Parameters
+    ----------
+    mac_matrix : numpy.ndarray, shape (n, n)
+        ``mac_matrix[j, k]``: MAC between family j (previous step) and mode k (this step).
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (n,)
+        ``perm[j]``: the mode that continues family j (``scipy.optimize.linear_sum_assignment``).
+    """
+    rows, cols = scipy.optimize.linear_sum_assignment(np.asarray(mac_matrix, dtype=float), maximize=True)
+    perm = np.empty(len(rows), dtype=int)
+    perm[rows] = cols
+    return perm
+
+
 @dataclass
 class ShaftSweep:
     multipliers: np.ndarray  # (m,)
@@ -204,19 +239,8 @@ def shaft_stiffness_sweep(model: GeneratedModel, multipliers, shaft: str | None 
             perm = np.arange(n)
         else:
             Mc = mac(prev, r.shapes, M)
-            perm = -np.ones(n, dtype=int)
-            used = set()
-            for _ in range(n):  # greedy: best remaining pair first
-                Mc_masked = Mc.copy()
-                for j in range(n):
-                    if perm[j] >= 0:
-                        Mc_masked[j, :] = -1
-                for k in used:
-                    Mc_masked[:, k] = -1
-                j, k = np.unravel_index(np.argmax(Mc_masked), Mc.shape)
-                perm[j] = k
-                used.add(k)
-            minmac[i] = min(Mc[j, perm[j]] for j in range(n))
+            perm = track_modes(Mc)
+            minmac[i] = float(Mc[np.arange(n), perm].min())
         order[i] = perm
         tracked[i] = r.frequencies_hz[perm]
         prev = r.shapes[:, perm]
@@ -235,8 +259,8 @@ def shaft_stiffness_sweep(model: GeneratedModel, multipliers, shaft: str | None 
     # veerings: local minima of the relative gap between adjacent sorted frequencies
     for k in range(n - 1):
         gap = (sorted_hz[:, k + 1] - sorted_hz[:, k]) / np.maximum(sorted_hz[:, k + 1], 1e-30)
-        for i in range(1, s.size - 1):
-            if gap[i] < gap[i - 1] and gap[i] < gap[i + 1] and gap[i] < 0.1:
+        for i in scipy.signal.find_peaks(-gap)[0]:  # local minima of the gap
+            if gap[i] < 0.1:
                 events.append({"type": "veering", "modes": [k + 1, k + 2], "multiplier": float(s[i]),
                                "relative_gap": float(gap[i]), "frequency_Hz": float(sorted_hz[i, k])})
     return ShaftSweep(s, sorted_hz, tracked, order, minmac, events)

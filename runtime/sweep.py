@@ -18,9 +18,11 @@ import pickle
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.signal
 
 from .engine import Engine
 from .errors import ModelError, Problem, SolverError
+from .fourier import fourier_coefficients
 from .generated_model import GeneratedModel
 from .limits import check_budget, check_size, rk4_seconds
 from .load import LoadBasis, StaticLoad, static_load
@@ -76,16 +78,15 @@ def reduce_period(gm: GeneratedModel, F: np.ndarray, static: StaticLoad, bins: d
     Dynamic factors are max F over the load's reference force of the mesh (the mean
     transmitted force by default, see ``dynamics.static_load``).
     """
-    N = F.shape[0]
     out = {}
     for m in gm.meshes:
         f = F[:, names.index(m)]
-        spec = np.fft.rfft(f) / N
         mean = float(f.mean())
-        harm = {}
-        for mj, b in bins.items():
-            # None: the harmonic is above the Nyquist order of the period grid
-            harm[mj] = [float(2 * abs(spec[k * b])) if k * b < spec.size else None for k in range(1, N_HARMONICS + 1)]
+        # None: the harmonic is at or above the Nyquist order of the period grid
+        ks = range(1, N_HARMONICS + 1)
+        _, cs = fourier_coefficients(f, [k * b for b in bins.values() for k in ks])
+        harm = {mj: [None if c is None else abs(c) for c in cs[i * len(ks):(i + 1) * len(ks)]]
+                for i, mj in enumerate(bins)}
         st = static.reference_force.get(m, static.mesh_force[m])
         out[m] = {"mean": mean, "max": float(f.max()), "min": float(f.min()), "peak_to_peak": float(f.max() - f.min()),
                   "rms": float(np.sqrt(np.mean((f - mean) ** 2))), "dynamic_factor": float(f.max() / st) if st else None,
@@ -465,8 +466,8 @@ def critical_speeds(sw: SpeedSweep, min_prominence: float = 0.15, window: int = 
     for m in sw.meshes:
         y = sw.series(m, "peak_to_peak")
         floor = NOISE_FLOOR * abs(sw.static.mesh_force[m])
-        for i in range(1, len(y) - 1):
-            if not np.isfinite(y[i]) or not (y[i] >= y[i - 1] and y[i] > y[i + 1]) or not (y[i] > floor):
+        for i in scipy.signal.find_peaks(y)[0]:  # local maxima (a plateau: its middle; never next to a NaN)
+            if not (y[i] > floor):
                 continue
             lo = max(0, i - window); hi = min(len(y), i + window + 1)
             left, right = np.nanmin(y[lo:i + 1]), np.nanmin(y[i:hi])
