@@ -110,7 +110,9 @@ def compute_mesh_stiffness(train, bore_ratio: float | None = None, generated_roo
             override = None if bore_ratio is None else (bore_ratio * g1.root_radius, bore_ratio * g2.root_radius)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                r, bores = geometry_mesh_stiffness(g1, g2, material, bore_radii=override)
+                # a mesh with the geometry law: the law's own inputs (its harmonic count); others: 5 orders
+                nh = len(m.stiffness.harmonics) if m.stiffness.law == "geometry" else 5
+                r, bores = geometry_mesh_stiffness(g1, g2, material, bore_radii=override, n_harmonics=nh)
         except ModelError as exc:  # collect every mesh's problems, raise once
             problems += [Problem(f"meshes.{name}: {p.field}", p.value, p.message, p.fix) for p in exc.problems]
             continue

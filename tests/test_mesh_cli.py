@@ -13,9 +13,9 @@ import json
 import math
 
 import pytest
+from geardyn.runtime.mesh_stiffness import mesh_stiffness_from_geometry
 
 from geardyn.cli import main
-from geardyn.runtime.mesh_stiffness import mesh_stiffness_from_geometry
 
 M, ALPHA, E, NU = 1.5e-3, math.radians(20.0), 210e9, 0.3
 # two_stage.toml (source Table 1): z1, z2, face width [m]; model file's mean mesh stiffness 1.75e8 N/m
@@ -114,3 +114,23 @@ def test_write_mesh_report_api(tmp_path):
     assert (tmp_path / "mesh_stiffness.json").is_file()
     assert len(rep["natural_frequencies"]["modes"]) == 4
     assert rep["natural_frequencies"]["modes"][0]["rigid_body"]
+
+
+def test_geometry_law_meshes_are_reported_with_the_laws_own_inputs(tmp_path):
+    """For a mesh whose model law is `geometry`, the report computes what the law computes: the same
+    harmonic orders (the law's count, 8 in the shipped model) with the law's amplitudes, to the law's rounding: it
+    rounds Re and Im of c_n to the last of MODEL_DIGITS digits of the mean (grid g), so 2|c_n| moves by <= 2 sqrt(2) g,
+    and the amplitude by half a digit more."""
+    from geardyn.runtime.model import load_model
+    from geardyn.runtime.report_mesh import compute_mesh_stiffness
+    from geardyn.runtime.reproducible import MODEL_DIGITS, decimal_exponent
+
+    train = load_model("two_stage_geometry")
+    summary, _ = compute_mesh_stiffness(train)
+    for name, m in train.meshes.items():
+        law = m.stiffness
+        got = summary["meshes"][name]["harmonics"]
+        assert [h["order"] for h in got] == [h.order for h in law.harmonics] and len(got) == 8
+        g = 10.0 ** (decimal_exponent(law.mean) + 1 - MODEL_DIGITS)
+        for h, lh in zip(got, law.harmonics):
+            assert h["amplitude"]["value"] == pytest.approx(lh.amplitude, rel=0, abs=(2 * 2 ** 0.5 + 0.5) * g)
