@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .engine import Engine
-from .errors import SolverError
+from .errors import ModelError, Problem, SolverError
 from .generated_model import GeneratedModel
 from .load import StaticLoad, static_load, with_wind_up_scale
 from .response import Response, transmission_error
@@ -59,8 +59,6 @@ class SteadyState:
 def period_grid(gm: GeneratedModel, speed: float, p=None, chunk: int | None = None, refine: int = 1) -> tuple[float, float, int]:
     """(T, h, N): the common period, a step within the step rule, N a multiple of the chunk; `refine` divides the step."""
     if isinstance(refine, bool) or not isinstance(refine, int) or not 1 <= refine <= 8:
-        from .errors import ModelError, Problem
-
         raise ModelError([Problem("refine", refine, "the grid refinement must be an integer 1..8", "e.g. 2")], "steady state")
     T, h, N = _period_grid(gm, speed, p, chunk)
     return T, h / refine, N * refine
@@ -169,8 +167,6 @@ def _wind_up_factor(load: StaticLoad, mean_s: float, mean_e: float) -> float:
     """c with mean_e + c (mean_s - mean_e) = the stated mean force."""
     slope = mean_s - mean_e
     if not np.isfinite(slope) or abs(slope) <= 1e-12 * max(abs(mean_s), abs(mean_e), 1e-300):
-        from .errors import ModelError, Problem
-
         raise ModelError([Problem("load", load.stated_mesh, "the wind-up does not change the mean force on this mesh",
                                   "state the load on a mesh that the input loads")], "mean load")
     return (load.stated_force - mean_e) / slope
@@ -202,8 +198,6 @@ def periodic_solution(gm: GeneratedModel, eng: Engine, w: float, load: StaticLoa
     stable, err (periodicity residual), method, iterations, multipliers (or None),
     z (the parts' start states, a warm start for the next speed), grid.
     """
-    from .errors import ModelError, Problem
-
     if method not in ("monodromy", "extrapolation"):
         raise ModelError([Problem("method", method, "unknown steady-state method", "use monodromy or extrapolation")], "steady state")
     grid = T, h, N = period_grid(gm, w, p, eng.chunk, refine)

@@ -29,7 +29,13 @@ from .load import LoadBasis, StaticLoad, static_load
 from .modal import modal_analysis, modal_damping_ratios, shaft_multiplier_params
 from .response import contact_loss
 from .steady_state import _period_forces, periodic_solution, periodic_steady_state
-from .timegrid import check_speed, common_period, max_eigenvalue_modulus, max_step
+from .timegrid import (
+    check_speed,
+    common_period,
+    common_period_mesh_cycles,
+    max_eigenvalue_modulus,
+    max_step,
+)
 from .units import range_problem
 
 N_HARMONICS = 5
@@ -62,14 +68,8 @@ def check_speed_range(w_min, w_max, n) -> np.ndarray:
 
 
 def harmonic_bins(gm: GeneratedModel) -> dict:
-    """mesh -> mesh cycles per common period (the DFT bin of its fundamental)."""
-    cp = gm.train.common_period_input_revolutions()
-    out = {}
-    for m in gm.meshes:
-        b = gm.train.mesh_order(m) * cp
-        assert b.denominator == 1
-        out[m] = int(b)
-    return out
+    """mesh -> mesh cycles per common period: the DFT bin of its fundamental (``timegrid.common_period_mesh_cycles``)."""
+    return common_period_mesh_cycles(gm)
 
 
 def reduce_period(gm: GeneratedModel, F: np.ndarray, static: StaticLoad, bins: dict, names: list) -> dict:
