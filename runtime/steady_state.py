@@ -107,8 +107,24 @@ def _rel_err(xe, x0, s):
     return float(np.linalg.norm((xe - x0) / s) / max(np.linalg.norm(x0 / s), 1e-300))
 
 
-def _period_forces(gm, x0, traced, p, w, u) -> np.ndarray:
-    """Element forces at the N grid times of [0, T) (the last step is the periodic image of the first)."""
+def period_forces(gm: GeneratedModel, x0: np.ndarray, traced: tuple, p: np.ndarray, w: float, u: np.ndarray) -> np.ndarray:
+    """Element forces at the N grid times of [0, T) of a periodic solution (the last step is the image of the first).
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    x0 : numpy.ndarray
+        The start state [q; qd] of the period.
+    traced : tuple
+        ``Engine.run_trace`` over one period from `x0` (its forces ``traced[3]`` after every step).
+    p, w, u
+        Parameter vector, input speed (rad/s) and inputs of the run.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, number of elements)
+        N for translational elements and meshes, N*m for torsional ones.
+    """
     f0 = np.array(gm.functions["elements"](0.0, x0, p, w, u)[2]).ravel()
     return np.vstack([f0, traced[3][:-1]])
 
@@ -207,7 +223,7 @@ def periodic_solution(gm: GeneratedModel, eng: Engine, w: float, load: StaticLoa
     im = [e[0] for e in gm.elements].index(load.stated_mesh) if solve_u else None
     outs = tuple(dict.fromkeys(tuple(outputs) + ("F",))) if solve_u else tuple(outputs)
     keep_p = keep or solve_u  # the forces give the mean load
-    mean_of = lambda x0, tr, u: float(_period_forces(gm, x0, tr, p, w, u)[:, im].mean())
+    mean_of = lambda x0, tr, u: float(period_forces(gm, x0, tr, p, w, u)[:, im].mean())
     used, mu, iters = method, None, 0
     n2 = 2 * gm.n
     if method == "extrapolation":

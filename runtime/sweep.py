@@ -28,7 +28,7 @@ from .limits import check_budget, check_size, rk4_seconds
 from .load import LoadBasis, StaticLoad, static_load
 from .modal import modal_analysis, modal_damping_ratios, shaft_multiplier_params
 from .response import contact_loss
-from .steady_state import _period_forces, periodic_solution, periodic_steady_state
+from .steady_state import period_forces, periodic_solution, periodic_steady_state
 from .timegrid import (
     check_speed,
     common_period,
@@ -111,7 +111,7 @@ def _solve_speed(gm, eng, w, load, p, x_guess, tol):
     """
     r = periodic_solution(gm, eng, w, load, p, tol, "extrapolation", guess=x_guess, outputs=("F",), max_iter=10)
     ld = r["load"]
-    F = _period_forces(gm, r["x0"], r["traced"], p, w, ld.u) if r["traced"] is not None else None
+    F = period_forces(gm, r["x0"], r["traced"], p, w, ld.u) if r["traced"] is not None else None
     N = r["grid"][2]
     return r["z"], F, ld, {"rho": r["rho"], "stable": bool(r["stable"]), "periodicity_error": r["err"],
                                "method": "monodromy" if r["multipliers"] is not None else "extrapolation",
