@@ -39,6 +39,7 @@ def c_compiler() -> str | None:
 
 
 def cache_dir() -> Path:
+    """The folder of the compiled integrators: ``$GEARDYN_CACHE``, else ``$XDG_CACHE_HOME/geardyn`` or ``~/.cache/geardyn``."""
     d = os.environ.get("GEARDYN_CACHE")
     if d:
         return Path(d)

@@ -20,6 +20,8 @@ from .wellposed import expected_rigid_modes, modal_conditioning_problem
 
 @dataclass
 class ModalResult:
+    """Undamped modes of the mean system (``modal_analysis``): frequencies, mass-normalised shapes, energy shares."""
+
     frequencies_hz: np.ndarray  # (n,) ascending
     eigenvalues: np.ndarray  # (n,) omega^2 in (rad/s)^2
     shapes: np.ndarray  # (n, n) columns are mass-normalised mode shapes (SI: m or rad per sqrt(kg))
@@ -71,6 +73,27 @@ def generalized_eig(K: np.ndarray, M: np.ndarray):
 
 
 def modal_analysis(model: GeneratedModel, p=None) -> ModalResult:
+    """Undamped modes of ``(K_mean - w^2 M) phi = 0`` at a parameter vector.
+
+    Parameters
+    ----------
+    model : GeneratedModel
+    p : array, optional
+        Parameter vector (default nominal).
+
+    Returns
+    -------
+    ModalResult
+        Frequencies (Hz), mass-normalised shapes, kinetic and strain energy shares; the
+        declared rigid-body modes (``wellposed.expected_rigid_modes``) flagged.
+
+    Raises
+    ------
+    SolverError
+        M or K_mean is not finite, or the eigenproblem has no solution.
+    ModelError
+        K_mean is not positive semi-definite, or the rigid-body count does not match.
+    """
     p = model._p(p)
     M, K = model.M(p), model.K_mean(p)
     if not (np.all(np.isfinite(M)) and np.all(np.isfinite(K))):
@@ -190,6 +213,8 @@ def track_modes(mac_matrix: np.ndarray) -> np.ndarray:
 
 @dataclass
 class ShaftSweep:
+    """Frequencies against a shaft-stiffness multiplier, sorted and tracked by MAC (``shaft_stiffness_sweep``)."""
+
     multipliers: np.ndarray  # (m,)
     sorted_hz: np.ndarray  # (m, n): frequencies in ascending order at each multiplier
     tracked_hz: np.ndarray  # (m, n): column j follows one mode family by MAC

@@ -19,6 +19,7 @@ from .modal import (
 
 
 def modal_report(model: GeneratedModel, progress=None) -> dict:
+    """The modal report's data: modes, log sensitivities and df/dp (value/unit pairs), layout, and the shaft study (Hz)."""
     r = modal_analysis(model)
     S = frequency_sensitivities(model, r)
     names = model.parameter_names
@@ -60,6 +61,7 @@ def modal_report(model: GeneratedModel, progress=None) -> dict:
 
 
 def modal_markdown(rep: dict) -> str:
+    """``modes.md`` from :func:`modal_report`'s data."""
     L = [f"# Modal analysis: model `{rep['model']}`", "",
          "Undamped modes of the mean system (K_mean - w^2 M) phi = 0; phi mass-normalised.", "",
          f"Layout: {rep['layout']['kind']}, gear centres along X "
@@ -157,6 +159,25 @@ def modal_figures(r, model: GeneratedModel, sw=None, source_table=None) -> dict:
 
 def write_modal_report(model: GeneratedModel, out: Path, figures: bool = True, progress=None,
                        source_table: dict | None = None) -> dict:
+    """Write ``modes.json``, ``modes.md`` and (unless `figures` is False) the modal figures into `out`.
+
+    Parameters
+    ----------
+    model : GeneratedModel
+    out : pathlib.Path
+        The report folder (created).
+    figures : bool
+        Write the PNG figures.
+    progress : callable, optional
+        ``progress(done, total)`` during the shaft-stiffness sweep.
+    source_table : dict, optional
+        The source's frequencies (Hz) by multiplier, drawn in the shaft-sweep figure (:func:`source_table`).
+
+    Returns
+    -------
+    dict
+        The report data, with the ModalResult under ``"_result"``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     rep = modal_report(model, progress=progress)

@@ -95,6 +95,7 @@ def critical_attribution_text(c: dict) -> str:
 
 
 def sweep_text(sw, study=None) -> str:
+    """The text summary of a speed sweep (and the shaft-stiffness study), every number with its unit."""
     d = sw.to_dict()
     L = [f"{sw.model}: {len(sw.speeds)} speeds {sw.speeds[0]:g}-{sw.speeds[-1]:g} rad/s in {sw.wall_time_s:.2f} s "
          f"({sw.workers} worker(s)); max periodicity error "

@@ -61,6 +61,7 @@ def _write_text_atomic(path: Path, text: str) -> None:
 
 
 def command_line(argv: list[str] | None) -> str:
+    """The command line ``geardyn ...`` of a section, shell-quoted."""
     return "geardyn " + " ".join(shlex.quote(a) for a in (argv or []))
 
 
@@ -127,6 +128,7 @@ def _md_code(text: str) -> str:
 
 
 def index_markdown(out: Path, sections: list[dict], present: dict) -> str:
+    """``index.md``: per command its line, time, model and the files it wrote that are still present."""
     intro = ("Rebuilt after every geardyn command that writes into this folder. Each section lists the files that "
              "command wrote last; a file that a later command rewrote is listed under the later command, and a "
              "file that is gone is not listed.")

@@ -245,6 +245,7 @@ FREQ_HEAD = ("mode", "model file km [Hz]", "geometry PE mean [Hz]", "change", "I
 
 
 def mesh_text(summary: dict) -> str:
+    """The mesh-stiffness table as text (one column per mesh, every row with its unit)."""
     names = list(summary["meshes"])
     rows = _rows(summary)
     w0 = max(len(r[0]) for r in rows) + 2
@@ -268,6 +269,7 @@ def mesh_text(summary: dict) -> str:
 
 
 def mesh_markdown(summary: dict) -> str:
+    """``mesh_stiffness.md`` from :func:`compute_mesh_stiffness`'s summary."""
     names = list(summary["meshes"])
     L = [f"# Mesh stiffness from gear geometry: `{summary['model']}`", "",
          ("Potential-energy time-varying mesh stiffness and ISO 6336-1 method B estimate "

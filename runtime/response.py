@@ -24,11 +24,13 @@ def contact_loss(min_force: float) -> bool:
 
 
 def contact_loss_note(meshes, minima: dict) -> str:
+    """The note that marks a result with contact loss: the meshes and their minimum dynamic force (N)."""
     return ("CONTACT LOSS on mesh " + ", ".join(f"{m} (min dynamic mesh force {minima[m]:.0f} N <= 0)" for m in meshes)
             + ": the teeth separate and the linear model is invalid here; this is not a result for the gearbox")
 
 
 def stats(a: np.ndarray) -> dict:
+    """Mean, min, max, peak-to-peak, RMS fluctuation about the mean and half peak-to-peak of samples (their unit)."""
     a = np.asarray(a, float)
     m = float(a.mean())
     return {"mean": m, "min": float(a.min()), "max": float(a.max()), "peak_to_peak": float(a.max() - a.min()),

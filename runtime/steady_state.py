@@ -33,6 +33,8 @@ from .timegrid import period_grid as _period_grid
 
 @dataclass
 class SteadyState:
+    """A periodic steady state over the common mesh period: start state, Floquet multipliers, grid and load."""
+
     speed: float
     period: float  # s
     h: float

@@ -49,6 +49,7 @@ WORKER_BYTES = 150 * 2**20  # measured peak of one sweep worker: 129 MB (README 
 
 
 def check_speed_range(w_min, w_max, n) -> np.ndarray:
+    """The sweep's speeds, ``linspace(w_min, w_max, n)`` (rad/s), or one ModelError naming every bad value."""
     probs = []
     for nm, v in (("w_min", w_min), ("w_max", w_max)):
         if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
@@ -208,6 +209,8 @@ def _run_forked(ctx, gm, blocks, workers, load, p, tol, backend, on_block):
 
 @dataclass
 class SpeedSweep:
+    """Reduced periodic steady states over a list of speeds (``speed_sweep``), with modes and critical speeds."""
+
     model: str
     speeds: np.ndarray
     meshes: list

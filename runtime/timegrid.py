@@ -25,7 +25,21 @@ DEFAULT_MESH_PERIODS = 200  # default record length (first-mesh periods), rounde
 # --------------------------------------------------------------------------
 # input checks
 # --------------------------------------------------------------------------
-def check_speed(speed, where="speed") -> float:
+def check_speed(speed, where: str = "speed") -> float:
+    """The input speed as a float, or a ModelError naming `where`, the value and a fix.
+
+    Parameters
+    ----------
+    speed : object
+        The input speed (rad/s), e.g. from a command line or a problem file.
+    where : str
+        The field name for the error message.
+
+    Returns
+    -------
+    float
+        Speed (rad/s): finite, positive and inside the plausible range (``units.range_problem``).
+    """
     try:
         w = float(speed)
     except (TypeError, ValueError):
@@ -44,6 +58,13 @@ def check_speed(speed, where="speed") -> float:
 # spectral radius and step size
 # --------------------------------------------------------------------------
 def system_matrix(gm: GeneratedModel, t: float, speed: float, p=None) -> np.ndarray:
+    """First-order system matrix ``A(t) = [[0, I], [-M^-1 K(t), -M^-1 C]]`` at time `t` (s) and input speed (rad/s).
+
+    Returns
+    -------
+    numpy.ndarray, shape (2n, 2n)
+        In 1/s (upper right block: 1; lower blocks: 1/s^2 and 1/s).
+    """
     p = gm._p(p)
     M, C, K = gm.M(p), gm.C(p), gm.K(t, speed, p)
     n = gm.n
@@ -100,10 +121,24 @@ def common_period_mesh_cycles(gm: GeneratedModel) -> dict:
 
 
 def shortest_mesh_period(gm: GeneratedModel, speed: float) -> float:
+    """The shortest mesh period (s) of the train at input speed `speed` (rad/s)."""
     return min(1.0 / gm.train.mesh_frequency(m, speed) for m in gm.meshes)
 
 
-def max_step(gm, speed, p=None, lam_max=None) -> float:
+def max_step(gm: GeneratedModel, speed: float, p=None, lam_max: float | None = None) -> float:
+    """The largest RK4 step (s) of the step rule: ``h |lambda|max <= STABILITY_LIMIT`` and
+    ``MIN_STEPS_PER_MESH_PERIOD`` steps per shortest mesh period.
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    speed : float
+        Input speed (rad/s).
+    p : array, optional
+        Parameter vector (default nominal).
+    lam_max : float, optional
+        ``max_eigenvalue_modulus`` (rad/s) when already known.
+    """
     lam = lam_max if lam_max is not None else max_eigenvalue_modulus(gm, speed, p)
     return min(STABILITY_LIMIT / lam, shortest_mesh_period(gm, speed) / MIN_STEPS_PER_MESH_PERIOD)
 
