@@ -165,8 +165,10 @@ def save_figures(figs: dict, out: Path) -> list[str]:
     return list(figs)
 
 
-def write_dynamics_report(gm, out_dir, progress=True) -> dict:
-    """Time history, spectrum, sweep, Campbell and stiffness-study figures + dynamics.md/json in out_dir."""
+def write_dynamics_report(gm, out_dir, progress=True, figures: bool = True) -> dict:
+    """``dynamics.md``, ``dynamics.json`` and (unless `figures` is False) the time-history, spectrum, sweep,
+    Campbell and stiffness-study figures in `out_dir`: the steady response at 120 rad/s, a sweep of 300 speeds
+    from 10 to 300 rad/s and the shaft-stiffness study, under the default load (``static_load``)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -175,10 +177,11 @@ def write_dynamics_report(gm, out_dir, progress=True) -> dict:
     res = simulate(gm, w, load=load, x0="steady")
     summ = res.summary()
     summ["mesh_frequency_Hz"] = {m: gm.train.mesh_frequency(m, w) for m in gm.meshes}
-    files = save_figures(simulate_figures(gm, res), out)
+    files = save_figures(simulate_figures(gm, res), out) if figures else []
     sw = speed_sweep(gm, load=load, progress=Progress("dynamics sweep", 300, enabled=bool(progress)))
     study = stiffness_study(gm, w) if gm.train.shafts else None
-    files += save_figures(sweep_figures(sw, study), out)
+    if figures:
+        files += save_figures(sweep_figures(sw, study), out)
     rep = {"model": gm.train.name, "simulation_120_rad_s": summ, "sweep": sw.to_dict(), "stiffness_study": study,
            "figures": files, "wall_time_s": time.perf_counter() - t0}
     jsonout.write(out / "dynamics.json", rep, "dynamics report", indent=1, convert=True, newline=False)

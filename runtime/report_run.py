@@ -49,7 +49,7 @@ def run_report(gm, train, rep: dict, out: Path, derived: bool, figures: bool = T
             shutil.copy2(gm.directory / f, out / f)
     if (gm.directory / "crosscheck.json").is_file():
         cc = json.loads((gm.directory / "crosscheck.json").read_text())
-    dyn = write_dynamics_report(gm, out, progress=progress)
+    dyn = write_dynamics_report(gm, out, progress=progress, figures=figures)
     parts = {"dynamics_at_120_rad_s": dyn["simulation_120_rad_s"]["meshes"],
              "critical_speeds": dyn["sweep"].get("critical_speeds"),
              "contact_loss_speed_ranges_rad_s": dyn["sweep"].get("contact_loss_speed_ranges_rad_s")}

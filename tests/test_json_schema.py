@@ -89,3 +89,4 @@ def test_run_prints_and_writes_versioned_json(tmp_path, capsys):
     out = tmp_path / "run"
     _check(_json(capsys, ["run", "--model", "single_stage", "--no-figures", "--out", str(out), "--json"]), "run --json")
     _check(json.loads((out / "dynamics.json").read_text()), "dynamics.json")
+    assert not list(out.glob("*.png"))  # --no-figures: none, the dynamics figures included
