@@ -91,6 +91,7 @@ def _emit(args, data: dict, text: str):
 
 
 def cmd_derive(args) -> int:
+    """``geardyn derive``: regenerate generated/<model>/ for one or every built-in model; exit code."""
     from geardyn.derive.pipeline import run_derive
     from geardyn.runtime.model import builtin_model_names
 
@@ -118,6 +119,7 @@ def _crosscheck(args):
 
 
 def cmd_check(args) -> int:
+    """``geardyn check``: the cross-check report (and, with --fit, the Table 2 fits); exit code."""
     gm, rep = _crosscheck(args)
     if rep is None and args.fit:
         from geardyn.runtime.errors import ModelError, Problem
@@ -153,6 +155,7 @@ def _modes(args, out: Path, progress_label="shaft sweep"):
 
 
 def cmd_modes(args) -> int:
+    """``geardyn modes``: the modal report folder and table; exit code."""
     from geardyn.runtime.model import load_model
     from geardyn.runtime.report import modes_text
     from geardyn.runtime.report_index import ReportSection
@@ -167,6 +170,7 @@ def cmd_modes(args) -> int:
 
 
 def cmd_run(args) -> int:
+    """``geardyn run``: derive if stale, then the modal, dynamics and mesh-stiffness report; exit code."""
     from geardyn.runtime.generated_model import model_dir, staleness
     from geardyn.runtime.model import load_model
     from geardyn.runtime.report_index import ReportSection
@@ -203,6 +207,7 @@ EXIT_INTERRUPTED = 130
 
 
 def main(argv=None) -> int:
+    """Run the ``geardyn`` command line; the exit code (0 ok, 2 bad input, 70 a bug, 74 file system, 130 interrupted)."""
     parser, handlers = build_cli()
     args = parser.parse_args(argv)
     args.argv = list(sys.argv[1:] if argv is None else argv)  # for the report index: which command wrote what

@@ -7,6 +7,7 @@ DEFAULT_REPORT = "geardyn-report"
 
 
 def register(sub, common, fig_opts) -> dict:
+    """Add ``simulate`` and ``sweep`` to the sub-parsers; their handlers by name."""
     p = sub.add_parser("simulate", help="dynamic response at one speed: mesh, bearing and shaft forces, DTE, spectrum")
     common(p); fig_opts(p)
     p.add_argument("--speed", type=float, default=120.0, help="input speed, rad/s (default: 120 rad/s)")
@@ -52,6 +53,7 @@ def _emit(args, data, text):
 
 
 def cmd_simulate(args) -> int:
+    """``geardyn simulate``: one time response at a speed; exit code."""
     from geardyn.runtime.dynamics import check_speed, static_load
     from geardyn.runtime.generated_model import load_generated
     from geardyn.runtime.report_dynamics import (
@@ -77,6 +79,7 @@ def cmd_simulate(args) -> int:
 
 
 def cmd_sweep(args) -> int:
+    """``geardyn sweep``: the speed sweep and the shaft-stiffness study; exit code."""
     from geardyn.runtime.dynamics import static_load
     from geardyn.runtime.generated_model import load_generated
     from geardyn.runtime.progress import Progress

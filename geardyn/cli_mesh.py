@@ -8,6 +8,7 @@ DEFAULT_REPORT = "geardyn-report"
 
 
 def cmd_mesh_stiffness(args) -> int:
+    """``geardyn mesh-stiffness``: the mesh-stiffness report of every mesh; exit code."""
     from geardyn.runtime import jsonout
     from geardyn.runtime.model import load_model
     from geardyn.runtime.report_index import ReportSection
@@ -33,6 +34,7 @@ def cmd_mesh_stiffness(args) -> int:
 
 
 def register(sub, common, fig_opts) -> dict:
+    """Add ``mesh-stiffness`` to the sub-parsers; its handler by name."""
     p = sub.add_parser("mesh-stiffness",
                        help="mesh stiffness from gear geometry (potential energy, ISO 6336-1) and its effect on the modes",
                        description="Per mesh: potential-energy time-varying mesh stiffness and the ISO 6336-1 estimate "
