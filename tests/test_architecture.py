@@ -26,9 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # package -> folder (pyproject.toml [tool.setuptools] package-dir)
 PACKAGES = {"geardyn": ROOT / "geardyn", "geardyn.derive": ROOT / "derive", "geardyn.runtime": ROOT / "runtime"}
 
-# cycles on main when this test was written (issue 11): numerics removes the first, design the second
+# cycles on main when this test was written (issue 11): design removes this one (numerics removed dynamics <-> steady_state)
 KNOWN_CYCLES = [
-    {"geardyn.runtime.dynamics", "geardyn.runtime.steady_state"},
     {"geardyn.runtime.design", "geardyn.runtime.design_verify"},
 ]
 

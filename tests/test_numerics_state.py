@@ -77,36 +77,30 @@ def test_a_worker_failure_is_raised_in_the_parent():
         sweep.speed_sweep(gm, speeds=[100.0, 120.0, 140.0], load=load, workers=2)
 
 
-# ----------------------------------------------------------------------------- import cycles
+# ----------------------------------------------------------------------------- module sizes
+# (import cycles: tests/test_architecture.py, which no longer lists dynamics <-> steady_state as known)
 NUMERIC_MODULES = ("dynamics", "load", "timegrid", "engine", "response", "steady_state", "sweep", "modal", "campbell",
-                   "spectra")
+                   "spectra", "fourier", "jsonout", "report", "report_dynamics", "report_mesh", "report_run",
+                   "report_index", "plots", "plots_dynamics", "plots_mesh", "source_fit")
 
 
-def _runtime_imports() -> dict:
-    """module -> runtime modules it imports (module level and inside functions; TYPE_CHECKING blocks left out)."""
-    import ast
+@pytest.mark.parametrize("name", NUMERIC_MODULES)
+def test_numeric_and_report_modules_are_at_most_600_lines(name):
     from pathlib import Path
 
     import geardyn.runtime as rt
 
-    graph = {}
-    for f in Path(rt.__file__).parent.glob("*.py"):
-        tree = ast.parse(f.read_text())
-        skip = {id(n) for node in ast.walk(tree) if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
-                for b in node.body for n in ast.walk(b)}
-        graph[f.stem] = {n.module.split(".")[0] for n in ast.walk(tree)
-                         if isinstance(n, ast.ImportFrom) and n.level == 1 and n.module and id(n) not in skip}
-    return graph
+    n = len((Path(rt.__file__).parent / f"{name}.py").read_text(encoding="utf-8").splitlines())
+    assert n <= 600, f"runtime/{name}.py has {n} lines: split it by job"
 
 
-def test_the_numeric_modules_import_without_a_cycle():
-    graph = _runtime_imports()
-    assert "steady_state" in graph["dynamics"] and "dynamics" not in graph["steady_state"]
-    for start in NUMERIC_MODULES:
-        seen, todo = set(), list(graph.get(start, ()))
-        while todo:
-            m = todo.pop()
-            assert m != start, f"{start} imports itself through {sorted(seen)}"
-            if m not in seen:
-                seen.add(m)
-                todo.extend(graph.get(m, ()))
+@pytest.mark.parametrize("name", ("cli", "cli_dynamics", "cli_mesh"))
+def test_cli_modules_hold_no_report_writers(name):
+    """The CLI parses arguments and calls the library: no figure, Markdown or JSON file is written there."""
+    from pathlib import Path
+
+    import geardyn
+
+    text = (Path(geardyn.__file__).parent / f"{name}.py").read_text(encoding="utf-8")
+    for marker in ("savefig", "write_text(", "plt.subplots", "json.dumps"):
+        assert marker not in text, f"geardyn/{name}.py: {marker}"
