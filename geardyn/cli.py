@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from geardyn.runtime.errors import GeardynError
+from geardyn.core.errors import GeardynError
 
 DEFAULT_REPORT = "geardyn-report"
 
@@ -92,8 +92,8 @@ def _emit(args, data: dict, text: str):
 
 def cmd_derive(args) -> int:
     """``geardyn derive``: regenerate generated/<model>/ for one or every built-in model; exit code."""
+    from geardyn.core.loading import builtin_model_names
     from geardyn.derive.pipeline import run_derive
-    from geardyn.runtime.model import builtin_model_names
 
     models = builtin_model_names() if args.all else [args.model]
     rows = []
@@ -122,7 +122,7 @@ def cmd_check(args) -> int:
     """``geardyn check``: the cross-check report (and, with --fit, the Table 2 fits); exit code."""
     gm, rep = _crosscheck(args)
     if rep is None and args.fit:
-        from geardyn.runtime.errors import ModelError, Problem
+        from geardyn.core.errors import ModelError, Problem
 
         raise ModelError([Problem("--fit", gm.train.name, "fits the source's Table 2, but this model is not the source's train",
                                   "drop --fit, or use --model two_stage or two_stage_inline")], "command line")
@@ -156,7 +156,7 @@ def _modes(args, out: Path, progress_label="shaft sweep"):
 
 def cmd_modes(args) -> int:
     """``geardyn modes``: the modal report folder and table; exit code."""
-    from geardyn.runtime.model import load_model
+    from geardyn.core.loading import load_model
     from geardyn.runtime.report import modes_text
     from geardyn.runtime.report_index import ReportSection
 
@@ -171,8 +171,8 @@ def cmd_modes(args) -> int:
 
 def cmd_run(args) -> int:
     """``geardyn run``: derive if stale, then the modal, dynamics and mesh-stiffness report; exit code."""
+    from geardyn.core.loading import load_model
     from geardyn.runtime.generated_model import model_dir, staleness
-    from geardyn.runtime.model import load_model
     from geardyn.runtime.report_index import ReportSection
     from geardyn.runtime.report_run import run_report
 

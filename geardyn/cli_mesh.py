@@ -9,8 +9,8 @@ DEFAULT_REPORT = "geardyn-report"
 
 def cmd_mesh_stiffness(args) -> int:
     """``geardyn mesh-stiffness``: the mesh-stiffness report of every mesh; exit code."""
+    from geardyn.core.loading import load_model
     from geardyn.runtime import jsonout
-    from geardyn.runtime.model import load_model
     from geardyn.runtime.report_index import ReportSection
     from geardyn.runtime.report_mesh import (
         check_bore_ratio,

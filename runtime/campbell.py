@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 
-from .model import GearTrain
+from geardyn.core.model import GearTrain
 
 
 def coincidence_speed(train: GearTrain, mesh: str, harmonic: int, frequency_hz: float) -> float:

@@ -58,6 +58,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from geardyn.core.errors import ModelError, Problem
+
 from .engine import (
     BLOWUP_FACTOR,
     CHUNK,
@@ -65,7 +67,6 @@ from .engine import (
     c_compiler,
     cache_dir,
 )
-from .errors import ModelError, Problem
 from .generated_model import GeneratedModel
 from .load import (
     DEFAULT_STAGE1_FORCE,

@@ -17,7 +17,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from .errors import ModelError, Problem, SolverError
+from geardyn.core.errors import ModelError, Problem, SolverError
+
 from .generated_model import GeneratedModel
 
 CHUNK = 1024  # RK4 steps per compiled call

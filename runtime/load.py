@@ -10,9 +10,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ModelError, Problem
+from geardyn.core.errors import ModelError, Problem
+from geardyn.core.units import range_problem
+
 from .generated_model import GeneratedModel
-from .units import range_problem
 
 DEFAULT_STAGE1_FORCE = 4800.0  # N, the source's stage-1 mean mesh force
 

@@ -13,7 +13,8 @@ import scipy.linalg
 import scipy.optimize
 import scipy.signal
 
-from .errors import ModelError, Problem, SolverError
+from geardyn.core.errors import ModelError, Problem, SolverError
+
 from .generated_model import GeneratedModel
 from .wellposed import expected_rigid_modes, modal_conditioning_problem
 

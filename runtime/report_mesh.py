@@ -23,8 +23,9 @@ import math
 import warnings
 from pathlib import Path
 
+from geardyn.core.errors import ModelError, Problem, StaleModelError
+
 from . import jsonout
-from .errors import ModelError, Problem, StaleModelError
 
 OVERRIDE_NOTICE = ("override (--bore-ratio {ratio:g}): the bore (hub) radius of every gear is taken as {ratio:g} x its "
                    "root radius instead of the model's rule (the gear's stated bore, else the annulus of its mass and "
@@ -98,7 +99,7 @@ def compute_mesh_stiffness(train, bore_ratio: float | None = None, generated_roo
     the function behind the model's ``geometry`` law.  ``bore_ratio`` (None: no override) is
     an explicit override of every gear's bore, reported as such.
     """
-    from .geometry_law import GEOMETRY_LAW_POINTS, geometry_mesh_stiffness
+    from geardyn.core.geometry_law import GEOMETRY_LAW_POINTS, geometry_mesh_stiffness
 
     bore_ratio = check_bore_ratio(bore_ratio)
     notices = [] if bore_ratio is None else [OVERRIDE_NOTICE.format(ratio=bore_ratio)]
@@ -333,7 +334,8 @@ def write_mesh_report(train, out_dir, bore_ratio: float | None = None, figures: 
     ``train``: a GearTrain, or a model name / path for load_model.  Returns the summary dict
     (as in mesh_stiffness.json, without the per-cycle arrays), with ``report_dir`` and ``files``.
     """
-    from .model import GearTrain, load_model
+    from geardyn.core.loading import load_model
+    from geardyn.core.model import GearTrain
 
     if not isinstance(train, GearTrain):
         train = load_model(train)

@@ -5,7 +5,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import ModelError, Problem
+from geardyn.core.errors import ModelError, Problem
+
 from .generated_model import GeneratedModel
 from .load import StaticLoad
 

@@ -25,7 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ModelError, Problem
+from geardyn.core.errors import ModelError, Problem
+
 from .generated_model import GeneratedModel
 from .modal import generalized_eig
 

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from geardyn.core.errors import ModelError, Problem, SolverError
+
 from .engine import Engine
-from .errors import ModelError, Problem, SolverError
 from .generated_model import GeneratedModel
 from .load import StaticLoad, static_load, with_wind_up_scale
 from .response import Response, transmission_error

@@ -20,8 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.signal
 
+from geardyn.core.errors import ModelError, Problem, SolverError
+from geardyn.core.units import range_problem
+
 from .engine import Engine
-from .errors import ModelError, Problem, SolverError
 from .fourier import fourier_coefficients
 from .generated_model import GeneratedModel
 from .limits import check_budget, check_size, rk4_seconds
@@ -36,7 +38,6 @@ from .timegrid import (
     max_eigenvalue_modulus,
     max_step,
 )
-from .units import range_problem
 
 N_HARMONICS = 5
 ATTRIBUTION_RULE = ("a peak at speed w is attributed to mode j through the strongest mesh-harmonic line k*f_m(w) "

@@ -11,11 +11,12 @@ import math
 
 import numpy as np
 
+from geardyn.core.errors import ModelError, Problem
+from geardyn.core.units import range_problem
+
 from .engine import CHUNK
-from .errors import ModelError, Problem
 from .generated_model import GeneratedModel
 from .limits import check_budget, rk4_seconds
-from .units import range_problem
 
 STABILITY_LIMIT = 2.5  # h * |lambda|_max
 MIN_STEPS_PER_MESH_PERIOD = 128
