@@ -28,7 +28,7 @@ import numpy as np
 from geardyn.core.errors import ModelError, Problem
 
 from .generated_model import GeneratedModel
-from .modal import generalized_eig
+from .modal import frequency_sensitivities, generalized_eig, modal_analysis
 
 
 @dataclass(frozen=True)
@@ -147,6 +147,30 @@ def frequencies_at(gm: GeneratedModel, values: dict) -> np.ndarray:
     return np.sqrt(np.clip(lam, 0, None)) / (2 * math.pi)
 
 
+def log_frequency_jacobian(gm: GeneratedModel, p: np.ndarray, keys: list[str]) -> np.ndarray:
+    """Exact ``d ln f_i / d ln p_k`` of the natural frequencies (elastic modes, distinct eigenvalues).
+
+    ``p_k (df_i/dp_k) / f_i`` with df/dp from the emitted dK/dp and dM/dp (:func:`modal.frequency_sensitivities`).
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    p : numpy.ndarray
+        Parameter vector.
+    keys : list of str
+        The parameters p_k (columns).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_modes, len(keys))
+        Dimensionless.
+    """
+    idx = [gm.index(k) for k in keys]
+    r = modal_analysis(gm, p)
+    df = frequency_sensitivities(gm, r, p)[:, idx]
+    return df * np.asarray(p)[idx][None, :] / r.frequencies_hz[:, None]
+
+
 def fit_table2(gm: GeneratedModel, case: FitCase, starts: int = 16, seed: int = 0) -> FitResult:
     """Bounded least-squares fit of the six natural frequencies to Table 2 inside ``case``'s box.
 
@@ -175,17 +199,32 @@ def fit_table2(gm: GeneratedModel, case: FitCase, starts: int = 16, seed: int = 
     free = hi > lo
     fixed = {k: case.bounds[k][0] for k, f in zip(keys, free, strict=True) if not f}
 
-    def residual(x):
+    idx = np.array([gm.index(k) for k in keys])
+
+    def params(x):
         z = lo.copy()
         z[free] = x
-        f = frequencies_at(gm, dict(zip(keys, np.exp(z), strict=True)))
+        p = gm.p_nominal.copy()
+        p[idx] = np.exp(z)
+        return p
+
+    def residual(x):
+        p = params(x)
+        lam, _ = generalized_eig(gm.K_mean(p), gm.M(p))
+        f = np.sqrt(np.clip(lam, 0, None)) / (2 * math.pi)
         return np.log(np.clip(f, 1e-300, None) / target)
+
+    free_keys = [k for k, fr in zip(keys, free, strict=True) if fr]
+
+    def jacobian(x):
+        return log_frequency_jacobian(gm, params(x), free_keys)
 
     pts = qmc.Sobol(int(free.sum()), scramble=True, seed=seed).random(starts)
     best = None
     for u in pts:
         x0 = lo[free] + u * (hi[free] - lo[free])
-        r = least_squares(residual, x0, bounds=(lo[free], hi[free]), method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+        r = least_squares(residual, x0, jac=jacobian, bounds=(lo[free], hi[free]), method="trf", xtol=1e-12, ftol=1e-12,
+                          gtol=1e-12)
         if best is None or r.cost < best.cost:
             best = r
     z = lo.copy()

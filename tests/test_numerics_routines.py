@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+
 from geardyn.runtime.fourier import fourier_coefficients
 
 
@@ -198,3 +199,20 @@ def test_critical_speed_peaks_equal_the_strict_local_maximum_rule():
         sw = _fake_sweep(y)
         got = [int(np.flatnonzero(sw.speeds == c["speed_rad_s"])[0]) for c in critical_speeds(sw) if c["mesh"] == "S1"]
         assert got == want, (trial, y.tolist())
+
+
+def test_the_table2_fit_jacobian_equals_central_differences():
+    """The fit's exact Jacobian (eigen-sensitivities) against central differences of the eigen-solved frequencies."""
+    from geardyn.runtime.generated_model import load_generated
+    from geardyn.runtime.source_fit import frequencies_at, log_frequency_jacobian
+
+    gm = load_generated("two_stage")
+    keys = [n for n in gm.parameter_names if n.startswith(("km_", "kb_", "slat_", "stor_"))]
+    p = gm.p_nominal.copy()
+    J = log_frequency_jacobian(gm, p, keys)
+    nominal = {k: p[gm.index(k)] for k in keys}
+    h = 1e-5  # in ln p: truncation ~h^2 = 1e-10, round-off ~1e-16/h = 1e-11
+    for j, k in enumerate(keys):
+        up = frequencies_at(gm, nominal | {k: nominal[k] * math.exp(h)})
+        dn = frequencies_at(gm, nominal | {k: nominal[k] * math.exp(-h)})
+        np.testing.assert_allclose(J[:, j], (np.log(up) - np.log(dn)) / (2 * h), atol=1e-7, err_msg=k)
