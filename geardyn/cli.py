@@ -44,7 +44,8 @@ def build_cli() -> tuple[argparse.ArgumentParser, dict]:
     ap = argparse.ArgumentParser(prog="geardyn", description="Spur-gear train dynamics: derive, cross-check, emit, analyse.")
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("run", help="main job: derive if stale, cross-check, modal analysis; writes a report folder")
-    _common(p); _fig_opts(p)
+    _common(p)
+    _fig_opts(p)
     p = sub.add_parser("derive", help="derive the equations and regenerate generated/<model>/")
     which = p.add_mutually_exclusive_group()  # --all with --model is an error, never a silently ignored --model
     which.add_argument("--model", default=None, help="model file (.toml) or built-in name (default: two_stage)")
@@ -55,7 +56,8 @@ def build_cli() -> tuple[argparse.ArgumentParser, dict]:
     p.add_argument("--fit", action="store_true",
                    help="also fit the stiffnesses to the source's Table 2 inside the source's ranges (bounded least squares)")
     p = sub.add_parser("modes", help="natural frequencies, mode shapes, energy shares, shaft-stiffness sweep")
-    _common(p); _fig_opts(p)
+    _common(p)
+    _fig_opts(p)
     for ext in _extensions():
         handlers.update(ext.register(sub, _common, _fig_opts))
     return ap, handlers

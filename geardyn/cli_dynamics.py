@@ -9,7 +9,8 @@ DEFAULT_REPORT = "geardyn-report"
 def register(sub, common, fig_opts) -> dict:
     """Add ``simulate`` and ``sweep`` to the sub-parsers; their handlers by name."""
     p = sub.add_parser("simulate", help="dynamic response at one speed: mesh, bearing and shaft forces, DTE, spectrum")
-    common(p); fig_opts(p)
+    common(p)
+    fig_opts(p)
     p.add_argument("--speed", type=float, default=120.0, help="input speed, rad/s (default: 120 rad/s)")
     p.add_argument("--mesh-periods", type=float, default=None,
                    help="simulated time, in periods of the first mesh, rounded up to whole common periods of the meshes "
@@ -19,7 +20,8 @@ def register(sub, common, fig_opts) -> dict:
     _load_opts(p)
     p.add_argument("--dt", type=float, default=None, help="time step, s (default: the automatic step rule)")
     p = sub.add_parser("sweep", help="speed sweep of the periodic steady state, critical speeds, stiffness study")
-    common(p); fig_opts(p)
+    common(p)
+    fig_opts(p)
     p.add_argument("--w-min", type=float, default=10.0, help="lowest input speed, rad/s (default: 10 rad/s)")
     p.add_argument("--w-max", type=float, default=300.0, help="highest input speed, rad/s (default: 300 rad/s)")
     p.add_argument("--n", type=int, default=300, help="number of speeds, equally spaced from --w-min to --w-max (default: 300)")
@@ -30,7 +32,8 @@ def register(sub, common, fig_opts) -> dict:
 
 
 def _load_opts(p):
-    p.add_argument("--load", type=float, default=None, help="mean force on the first mesh, N (default: 4800 N, the source's load; see --load-definition)")
+    p.add_argument("--load", type=float, default=None,
+                   help="mean force on the first mesh, N (default: 4800 N, the source's load; see --load-definition)")
     p.add_argument("--load-definition", choices=("mean", "static"), default="mean",
                    help="what --load means: the mean transmitted mesh force of the periodic steady state (default; "
                         "ISO 6336's F_t; a prescribed wind-up is solved per speed) or the mean-stiffness static force")

@@ -191,7 +191,9 @@ def simulate(gm: GeneratedModel, speed: float, mesh_periods: float | None = None
     _xe, X, D, F = eng.run_trace(xs, t0, h, nsteps, p, w, u, scale=load.unit_scale)
     pe = np.array(gm.functions["elements"](t0, xs, p, w, u)[0]).ravel()
     fe = np.array(gm.functions["elements"](t0, xs, p, w, u)[2]).ravel()
-    X = np.vstack([xs, X]); D = np.vstack([pe, D]); F = np.vstack([fe, F])
+    X = np.vstack([xs, X])
+    D = np.vstack([pe, D])
+    F = np.vstack([fe, F])
     t = t0 + h * np.arange(nsteps + 1)
     n = gm.n
     names = [e[0] for e in gm.elements]

@@ -72,8 +72,12 @@ class Engine:
         x = ca.SX.sym("x", self.nx)
         t, h, w = ca.SX.sym("t"), ca.SX.sym("h"), ca.SX.sym("w")
         p, u = ca.SX.sym("p", self.np_), ca.SX.sym("u", self.nu)
-        f = lambda tt, xx: fx(tt, xx, p, w, u)
-        k1 = f(t, x); k2 = f(t + h / 2, x + h / 2 * k1); k3 = f(t + h / 2, x + h / 2 * k2); k4 = f(t + h, x + h * k3)
+        def f(tt, xx):
+            return fx(tt, xx, p, w, u)
+        k1 = f(t, x)
+        k2 = f(t + h / 2, x + h / 2 * k1)
+        k3 = f(t + h / 2, x + h / 2 * k2)
+        k4 = f(t + h, x + h * k3)
         xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         d_, _, F_, _ = fel(t + h, xn, p, w, u)
         # affine system xdot = A(t) x + b(t): the monodromy step on [Phi | x_p]
@@ -83,8 +87,12 @@ class Engine:
         A = ca.jacobian(ex, xs)
         b = ca.substitute(ex, xs, ca.DM.zeros(self.nx))
         fa = ca.Function("fa", [t, X, p, w, u], [ca.mtimes(A, X) + ca.horzcat(ca.SX.zeros(self.nx, self.nx), b)])
-        g = lambda tt, XX: fa(tt, XX, p, w, u)
-        K1 = g(t, X); K2 = g(t + h / 2, X + h / 2 * K1); K3 = g(t + h / 2, X + h / 2 * K2); K4 = g(t + h, X + h * K3)
+        def g(tt, XX):
+            return fa(tt, XX, p, w, u)
+        K1 = g(t, X)
+        K2 = g(t + h / 2, X + h / 2 * K1)
+        K3 = g(t + h / 2, X + h / 2 * K2)
+        K4 = g(t + h, X + h * K3)
         Xn = X + h / 6 * (K1 + 2 * K2 + 2 * K3 + K4)
         # hoist what depends only on the per-run constants (p, w, u, h) out of the step loop,
         # after common-subexpression elimination (RK4 stages share their trig terms)
@@ -102,7 +110,8 @@ class Engine:
         xM, tM, hM, wM = ca.MX.sym("x", self.nx), ca.MX.sym("t"), ca.MX.sym("h"), ca.MX.sym("w")
         pM, uM, XM = ca.MX.sym("p", self.np_), ca.MX.sym("u", self.nu), ca.MX.sym("X", self.nx, self.nx + 1)
         tk = tM + hM * ca.DM(np.arange(c)).T  # 1 x c
-        R = lambda v, k=c: ca.repmat(v, 1, k)
+        def R(v, k=c):
+            return ca.repmat(v, 1, k)
         P1, P2 = pre1(pM, wM, uM, hM), pre2(pM, wM, uM, hM)
         acc = step.mapaccum("acc", c)
         xe, dd, FF = acc(xM, tk, R(P1), R(pM), R(wM), R(uM), R(hM))
@@ -183,7 +192,10 @@ class Engine:
         for key in ("trace", "trace1"):
             buf, ev, args = self._buffers(key)
             args[0][:] = x0 if k == 0 else xend
-            args[2][0] = h; args[3][:] = p; args[4][0] = w; args[5][:len(u)] = u
+            args[2][0] = h
+            args[3][:] = p
+            args[4][0] = w
+            args[5][:len(u)] = u
             step = c if key == "trace" else 1
             buf.set_res(0, memoryview(xend))
             while nsteps - k >= step:
@@ -214,7 +226,10 @@ class Engine:
             buf, ev, args = self._buffers(key)
             res = np.empty_like(X)
             buf.set_res(0, memoryview(res))
-            args[2][0] = h; args[3][:] = p; args[4][0] = w; args[5][:len(u)] = u
+            args[2][0] = h
+            args[3][:] = p
+            args[4][0] = w
+            args[5][:len(u)] = u
             step = c if key == "mono" else 1
             while nsteps - k >= step:
                 args[0][:] = X.ravel()

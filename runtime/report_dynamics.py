@@ -70,12 +70,14 @@ def simulate_figures(gm, res, prefix="dyn") -> dict:
     figs = {}
     fig, ax = plt.subplots(figsize=(10, 4.5), dpi=FIG_DPI)
     plot_time_history(res, ax=ax, gm=gm, last_mesh_periods=20)
-    fig.tight_layout(); figs[f"{prefix}_time_history.png"] = fig
+    fig.tight_layout()
+    figs[f"{prefix}_time_history.png"] = fig
     fig, axs = plt.subplots(len(res.meshes), 1, figsize=(9, 3.4 * len(res.meshes)), dpi=FIG_DPI, squeeze=False)
-    for ax, m in zip(axs[:, 0], res.meshes):
+    for ax, m in zip(axs[:, 0], res.meshes, strict=False):
         sp = mesh_force_spectrum(res, m, gm)
         plot_spectrum(sp, ax=ax, f_max=5 * max(gm.train.mesh_frequency(mm, res.speed) for mm in gm.meshes))
-    fig.tight_layout(); figs[f"{prefix}_spectrum.png"] = fig
+    fig.tight_layout()
+    figs[f"{prefix}_spectrum.png"] = fig
     return figs
 
 
@@ -114,21 +116,25 @@ def sweep_text(sw, study=None) -> str:
         L.append(f"  CONTACT LOSS at {a:.1f}-{b:.1f} rad/s on mesh {', '.join(ms)}: the minimum dynamic mesh force is <= 0, "
                  "the teeth separate and the linear model is invalid there")
     if len(sw.unstable_speeds):
-        L.append(f"  parametrically unstable at {len(sw.unstable_speeds)} speeds: {sw.unstable_speeds.min():.1f}-{sw.unstable_speeds.max():.1f} rad/s")
+        un = sw.unstable_speeds
+        L.append(f"  parametrically unstable at {len(un)} speeds: {un.min():.1f}-{un.max():.1f} rad/s")
     L.append("  critical speeds:" + ("" if sw.critical else " none (no peak of the dynamic mesh force in the range)"))
     for c in sw.critical:
         if c.get("mesh") is None:
             L.append(f"    {c['speed_rad_s']:.1f}-{c['speed_end_rad_s']:.1f} rad/s: {c['kind']}")
         else:
-            L.append(f"    {c['speed_rad_s']:6.1f} rad/s  mesh {c['mesh']}: p-p {c['peak_to_peak_N']:.0f} N, DF {fmt_factor(c['dynamic_factor'])}; "
+            L.append(f"    {c['speed_rad_s']:6.1f} rad/s  mesh {c['mesh']}: p-p {c['peak_to_peak_N']:.0f} N, "
+                     f"DF {fmt_factor(c['dynamic_factor'])}; "
                      + critical_attribution_text(c) + (f"; CONTACT LOSS (min {c['min_N']:.0f} N)" if c.get("contact_loss") else ""))
     if study:
         L.append(f"  shaft-stiffness study at {study['speed_rad_s']:g} rad/s (f_m2 = {study['f_m2_Hz']:.1f} Hz):")
         for r in study["rows"]:
             lo = r["loads"]
-            parts = [f"{k} mean {v['mean']:.0f} p-p {v['peak_to_peak']:.0f}" for k, v in lo.items() if not k.startswith("mesh") and "torque" not in k]
+            parts = [f"{k} mean {v['mean']:.0f} p-p {v['peak_to_peak']:.0f}" for k, v in lo.items()
+                     if not k.startswith("mesh") and "torque" not in k]
             L.append(f"    x{r['multiplier']:.3g}: " + "; ".join(parts)
-                     + f"; E(f_m2 harm.) in {study['mesh_of_f_m2']}: {r['spectral'][study['mesh_of_f_m2']]['energy_f_m2_harmonics_N2']:.3g} N^2")
+                     + f"; E(f_m2 harm.) in {study['mesh_of_f_m2']}: "
+                     f"{r['spectral'][study['mesh_of_f_m2']]['energy_f_m2_harmonics_N2']:.3g} N^2")
     return "\n".join(L)
 
 
@@ -143,15 +149,19 @@ def sweep_figures(sw, study=None) -> dict:
 
     figs = {}
     fig, axs = plt.subplots(2, 1, figsize=(12, 8), sharex=True, dpi=FIG_DPI)
-    plot_sweep(sw, "peak_to_peak", ax=axs[0]); plot_sweep(sw, "dynamic_factor", ax=axs[1], peak_table=False)
-    fig.tight_layout(); figs["dyn_sweep.png"] = fig
+    plot_sweep(sw, "peak_to_peak", ax=axs[0])
+    plot_sweep(sw, "dynamic_factor", ax=axs[1], peak_table=False)
+    fig.tight_layout()
+    figs["dyn_sweep.png"] = fig
     fig, ax = plt.subplots(figsize=(12, 6), dpi=FIG_DPI)
     plot_campbell(sw, ax=ax)
-    fig.tight_layout(); figs["dyn_campbell.png"] = fig
+    fig.tight_layout()
+    figs["dyn_campbell.png"] = fig
     if study:
         fig, ax = plt.subplots(figsize=(9, 5), dpi=FIG_DPI)
         plot_stiffness_study(study, ax=ax)
-        fig.tight_layout(); figs["dyn_stiffness_study.png"] = fig
+        fig.tight_layout()
+        figs["dyn_stiffness_study.png"] = fig
     return figs
 
 

@@ -201,8 +201,10 @@ _BORE_TAG = {"annulus from mass and inertia": "m,J annulus", "model file": "mode
 def _rows(summary):
     """(quantity, unit, [value per mesh]) rows of the mesh table."""
     M = list(summary["meshes"].values())
-    col = lambda f: [f(d) for d in M]
-    mm = lambda q: q["value"] * 1e3
+    def col(f):
+        return [f(d) for d in M]
+    def mm(q):
+        return q["value"] * 1e3
     rows = [
         ("pinion / wheel", "-", col(lambda d: f"{d['pinion']} / {d['gear']}")),
         ("teeth z1 / z2", "-", col(lambda d: f"{d['inputs']['z1']} / {d['inputs']['z2']}")),

@@ -117,7 +117,7 @@ class Response:
         if out["contact_loss"]:
             out["notes"].append(contact_loss_note(out["contact_loss"], {m: out["meshes"][m]["force_N"]["min"]
                                                                         for m in out["contact_loss"]}))
-        for i, (nm, kd, un) in enumerate(zip(self.element_names, self.element_kinds, self.element_units)):
+        for i, (nm, kd, _un) in enumerate(zip(self.element_names, self.element_kinds, self.element_units, strict=False)):
             if kd == "bearing":
                 out["bearings"][nm] = {"force_N": stats(self.force[w, i])}
             elif kd == "shaft_lateral":

@@ -156,11 +156,13 @@ def _shoot(step, z_start, scale, tol, max_iter) -> _Shot:
     z = z_start
     for _ in range(max_iter):
         g, traced, err = step(z)
-        hx.append(z); hf.append(g)
+        hx.append(z)
+        hf.append(g)
         if err < tol:
             break
         if len(hx) >= 2:
-            a = np.linalg.norm((hf[-1] - hx[-1]) / scale); b = np.linalg.norm((hf[-2] - hx[-2]) / scale)
+            a = np.linalg.norm((hf[-1] - hx[-1]) / scale)
+            b = np.linalg.norm((hf[-2] - hx[-2]) / scale)
             rho = max(rho, float(a / max(b, 1e-300)))
             if rho > 0.7:
                 break
@@ -169,7 +171,8 @@ def _shoot(step, z_start, scale, tol, max_iter) -> _Shot:
             D = np.stack([(hf[i] - hx[i]) / scale for i in range(k)], axis=1)
             G = D.T @ D + 1e-14 * np.trace(D.T @ D) * np.eye(k)
             try:
-                y = np.linalg.solve(G, np.ones(k)); gam = y / y.sum()
+                y = np.linalg.solve(G, np.ones(k))
+                gam = y / y.sum()
                 z = sum(gm_ * hf[i] for i, gm_ in enumerate(gam))
             except np.linalg.LinAlgError:
                 z = g
@@ -226,7 +229,8 @@ def periodic_solution(gm: GeneratedModel, eng: Engine, w: float, load: StaticLoa
     im = [e[0] for e in gm.elements].index(load.stated_mesh) if solve_u else None
     outs = tuple(dict.fromkeys(tuple(outputs) + ("F",))) if solve_u else tuple(outputs)
     keep_p = keep or solve_u  # the forces give the mean load
-    mean_of = lambda x0, tr, u: float(period_forces(gm, x0, tr, p, w, u)[:, im].mean())
+    def mean_of(x0, tr, u):
+        return float(period_forces(gm, x0, tr, p, w, u)[:, im].mean())
     used, mu, iters = method, None, 0
     n2 = 2 * gm.n
     if method == "extrapolation":
@@ -264,7 +268,7 @@ def periodic_solution(gm: GeneratedModel, eng: Engine, w: float, load: StaticLoa
                 x0 = sh_e.z + c * (sh_s.z - sh_e.z)
                 # the trajectory from the combined state is the combination of the two traced ones (affine map)
                 traced = tuple(None if a_ is None or b_ is None else b_ + c * (a_ - b_)
-                               for a_, b_ in zip(sh_s.traced, sh_e.traced))
+                               for a_, b_ in zip(sh_s.traced, sh_e.traced, strict=False))
                 err = _rel_err(traced[0], x0, s)
                 out_load = with_wind_up_scale(gm, load, c, w, p)
                 out_load.mean_error = (mean_of(x0, traced, out_load.u) - load.stated_force) / load.stated_force
@@ -312,7 +316,9 @@ def _response(gm, eng, x0, T, h, N, p, w, load, steady=True, traced=None) -> tup
     n = gm.n
     xe, X, D, F = traced if traced is not None else eng.run_trace(x0, 0.0, h, N, p, w, load.u, scale=load.unit_scale)
     d0, _, f0, _ = gm.functions["elements"](0.0, x0, p, w, load.u)
-    X = np.vstack([x0, X]); D = np.vstack([np.array(d0).ravel(), D]); F = np.vstack([np.array(f0).ravel(), F])
+    X = np.vstack([x0, X])
+    D = np.vstack([np.array(d0).ravel(), D])
+    F = np.vstack([np.array(f0).ravel(), F])
     t = h * np.arange(N + 1)
     names = [e[0] for e in gm.elements]
     dte = {m: D[:, names.index(m)] + transmission_error(gm, m, t, w, p) for m in gm.meshes}

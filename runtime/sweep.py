@@ -205,7 +205,8 @@ def _run_forked(ctx, gm, blocks, workers, load, p, tol, backend, on_block):
             if pr.is_alive():
                 pr.terminate()
                 pr.join()
-        tasks.close(); results.close()
+        tasks.close()
+        results.close()
 
 
 @dataclass
@@ -253,7 +254,7 @@ class SpeedSweep:
 
     @property
     def unstable_speeds(self) -> np.ndarray:
-        return np.array([w for w, i in zip(self.speeds, self.info) if not i["stable"]])
+        return np.array([w for w, i in zip(self.speeds, self.info, strict=False) if not i["stable"]])
 
     def to_dict(self) -> dict:
         return {"model": self.model, "speeds_rad_s": self.speeds.tolist(), "meshes": self.meshes,
@@ -276,7 +277,7 @@ class SpeedSweep:
                 "max_floquet_multiplier": [i["rho"] for i in self.info], "stable": [i["stable"] for i in self.info],
                 # over the speeds with a periodic result (elsewhere the error is infinite: no solution)
                 "periodicity_error_max": _nanmax_abs([i["periodicity_error"] if r is not None else None
-                                                      for i, r in zip(self.info, self.results)]),
+                                                      for i, r in zip(self.info, self.results, strict=False)]),
                 "unstable_speeds_rad_s": self.unstable_speeds.tolist(),
                 "critical_speeds": self.critical, "wall_time_s": self.wall_time_s, "workers": self.workers}
 
@@ -473,7 +474,8 @@ def critical_speeds(sw: SpeedSweep, min_prominence: float = 0.15, window: int = 
         for i in scipy.signal.find_peaks(y)[0]:  # local maxima (a plateau: its middle; never next to a NaN)
             if not (y[i] > floor):
                 continue
-            lo = max(0, i - window); hi = min(len(y), i + window + 1)
+            lo = max(0, i - window)
+            hi = min(len(y), i + window + 1)
             left, right = np.nanmin(y[lo:i + 1]), np.nanmin(y[i:hi])
             prom = y[i] - max(left, right)
             if not (prom > min_prominence * y[i]):

@@ -10,9 +10,8 @@ import json
 import re
 from pathlib import Path
 
-from geardyn.runtime.jsonout import SCHEMA_VERSION, versioned
-
 from geardyn.cli import main
+from geardyn.runtime.jsonout import SCHEMA_VERSION, versioned
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

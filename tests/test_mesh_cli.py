@@ -13,9 +13,9 @@ import json
 import math
 
 import pytest
-from geardyn.runtime.mesh_stiffness import mesh_stiffness_from_geometry
 
 from geardyn.cli import main
+from geardyn.runtime.mesh_stiffness import mesh_stiffness_from_geometry
 
 M, ALPHA, E, NU = 1.5e-3, math.radians(20.0), 210e9, 0.3
 # two_stage.toml (source Table 1): z1, z2, face width [m]; model file's mean mesh stiffness 1.75e8 N/m
@@ -132,5 +132,5 @@ def test_geometry_law_meshes_are_reported_with_the_laws_own_inputs(tmp_path):
         got = summary["meshes"][name]["harmonics"]
         assert [h["order"] for h in got] == [h.order for h in law.harmonics] and len(got) == 8
         g = 10.0 ** (decimal_exponent(law.mean) + 1 - MODEL_DIGITS)
-        for h, lh in zip(got, law.harmonics):
+        for h, lh in zip(got, law.harmonics, strict=False):
             assert h["amplitude"]["value"] == pytest.approx(lh.amplitude, rel=0, abs=(2 * 2 ** 0.5 + 0.5) * g)

@@ -11,11 +11,11 @@ import gc
 
 import numpy as np
 import pytest
+
+from geardyn import cli
 from geardyn.runtime import dynamics, sweep
 from geardyn.runtime.generated_model import load_generated
 from geardyn.runtime.steady_state import periodic_steady_state
-
-from geardyn import cli
 
 
 def test_building_the_cli_leaves_the_command_table_alone():

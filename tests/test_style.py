@@ -40,11 +40,6 @@ NOT_YET_CLEAN: dict[str, str] = {
     "notebooks/_build_design_study.py": "design",
     "notebooks/design_study.ipynb": "design",
     "geardyn/cli_design.py": "design",
-    "runtime/dynamics.py": "numerics",
-    "runtime/steady_state.py": "numerics",
-    "runtime/sweep.py": "numerics",
-    "geardyn/cli.py": "numerics",
-    "geardyn/cli_dynamics.py": "numerics",
 }
 
 
