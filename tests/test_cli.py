@@ -5,7 +5,10 @@ import json
 import subprocess
 import sys
 
+import pytest
 
+
+@pytest.mark.slow
 def test_main_job_writes_report(tmp_path):
     out = tmp_path / "report"
     r = subprocess.run([sys.executable, "-m", "geardyn.cli", "run", "--out", str(out), "--json"],

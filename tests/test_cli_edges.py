@@ -165,6 +165,7 @@ def test_range_messages_say_the_bound_in_words(section, key, value, says):
     assert says in msg and "None" not in msg and "(1.0," not in msg
 
 
+@pytest.mark.slow
 def test_index_lists_what_each_command_wrote_and_nothing_stale(tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["run", "--model", "single_stage", "--out", str(out), "--no-figures", "--json"]) == 0

@@ -24,6 +24,7 @@ def gm():
     return load_generated("two_stage")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("w, lost", [(155.5, True), (120.0, False)])
 def test_flag_against_independent_integration(gm, w, lost):
     """155.5 rad/s (f_m1 at mode 1, K_v 3.3): the S1 force swings far below zero; 120 rad/s: it does not.
@@ -81,6 +82,7 @@ def test_time_history_figure_marks_contact_loss(gm):
         plt.close(fig)
 
 
+@pytest.mark.slow
 def test_cli_simulate_and_json_flag(tmp_path, capsys):
     assert main(["simulate", "--speed", "155.5", "--no-figures", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)

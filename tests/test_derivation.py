@@ -7,6 +7,7 @@ import sympy as sp
 from conftest import MODELS
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", MODELS)
 def test_newton_equals_lagrange_symbolically(symbolic, name):
     s, N, L = symbolic[name]
@@ -15,6 +16,7 @@ def test_newton_equals_lagrange_symbolically(symbolic, name):
         assert D.is_zero_matrix, f"{name}: Newton and Lagrange {mat} differ: {D}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", MODELS)
 def test_mass_stiffness_damping_symmetric(symbolic, name):
     s, N, _ = symbolic[name]
@@ -32,6 +34,7 @@ def test_default_K_positive_definite_and_symmetric(default_model):
         assert np.linalg.eigvalsh(default_model.K(t, 120.0)).min() > 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", MODELS)
 def test_third_law_every_element_force_sums_to_zero(symbolic, name):
     """The Y-forces an element applies to its bodies sum to zero (no external reaction except bearings),
@@ -52,6 +55,7 @@ def test_third_law_every_element_force_sums_to_zero(symbolic, name):
             assert sp.simplify(sum(fs)) == 0, (src, fs)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", MODELS)
 def test_virtual_work_of_free_body_loads_equals_minus_potential_gradient(symbolic, name):
     """Free-body generalized forces (stiffness part) = -dV/dq with V = 1/2 sum k delta^2 (Clapeyron)."""
@@ -66,6 +70,7 @@ def test_virtual_work_of_free_body_loads_equals_minus_potential_gradient(symboli
         assert sp.simplify(sp.expand(res[i].subs(zero_rates) - sp.diff(V, q).subs(zero_rates))) == 0
 
 
+@pytest.mark.slow
 def test_mesh_deflection_contains_base_radius_terms(symbolic):
     s, _, _ = symbolic["two_stage"]
     S1 = next(el for el in s.elements if el.name == "S1")
@@ -75,6 +80,7 @@ def test_mesh_deflection_contains_base_radius_terms(symbolic):
     assert sp.diff(S1.deflection, s.p["e1_S1"]) != 0
 
 
+@pytest.mark.slow
 def test_proportional_damping_is_alpha_M_plus_beta_K_and_hits_its_targets():
     """[damping.proportional] with every element ratio 0: C = alpha M + beta K_mean exactly, Newton = Lagrange,
     and the modal damping ratios at the two stated frequencies are the targets (Rayleigh's closed form)."""

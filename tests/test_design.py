@@ -161,6 +161,7 @@ def test_ipopt_derivative_checker(gm, capfd, name, level):
 # --------------------------------------------------------------------------
 # frequency placement
 # --------------------------------------------------------------------------
+@pytest.mark.slow
 def test_frequency_placement_solution(gm, solved):
     res = solved["frequency_placement"]
     dm, nlp = res.model, res.nlp
@@ -219,6 +220,7 @@ def _rk4_periodic(gm, p, w, u_vec, nsteps):
     return x0, X, tt[::2][:-1]
 
 
+@pytest.mark.slow
 def test_quiet_shaft_solution_and_independent_steady_state(gm, solved):
     res = solved["quiet_shaft"]
     dm, nlp = res.model, res.nlp
@@ -251,6 +253,7 @@ def test_quiet_shaft_solution_and_independent_steady_state(gm, solved):
     assert ver["within_1_percent"], ver["relative_shortfall"]
 
 
+@pytest.mark.slow
 def test_warm_start_resolve(gm, solved):
     res = solved["quiet_shaft"]
     prob = res.problem
@@ -264,6 +267,7 @@ def test_warm_start_resolve(gm, solved):
 # --------------------------------------------------------------------------
 # lightest shaft
 # --------------------------------------------------------------------------
+@pytest.mark.slow
 def test_lightest_shaft_solution(gm, solved):
     res = solved["lightest_shaft"]
     dm = res.model
@@ -361,6 +365,7 @@ def test_infeasible_stress_named(gm):
     assert "infeasible" in str(e.value)
 
 
+@pytest.mark.slow
 def test_infeasible_dynamic_limit_named(gm):
     d = _raw("lightest_shaft")
     d["constraints"]["dynamic_factor_max"] = 1.05
@@ -402,6 +407,7 @@ def test_cli_optimize_json_and_failure(tmp_path, capsys):
     assert not (tmp_path / "b" / "result.json").exists()
 
 
+@pytest.mark.slow
 def test_figures(solved):
     import matplotlib
 

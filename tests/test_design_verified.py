@@ -49,6 +49,7 @@ def _dop853(gm, dm, zeta):
     return out
 
 
+@pytest.mark.slow
 def test_numeric_harmonic_balance_is_the_symbolic_one(gm):
     """The sparse numeric HB system (used by the prescreen, the grid and the error estimates) equals the
     CasADi Jacobian of the NLP's symbolic residual, and its force map the symbolic force harmonics."""
@@ -69,6 +70,7 @@ def test_numeric_harmonic_balance_is_the_symbolic_one(gm):
         assert np.abs(np.array(F_sx).ravel() - F_np).max() <= 1e-12 * np.abs(F_np).max()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("definition", ["static", "mean"])
 def test_error_estimate_bounds_the_true_error(gm, definition):
     """At the issue's design (160 rad/s is near the 155 rad/s mode-1 resonance): the a posteriori estimate
@@ -96,6 +98,7 @@ def test_error_estimate_bounds_the_true_error(gm, definition):
             assert est < 2e-4  # ... H = 10 is (the default tolerance)
 
 
+@pytest.mark.slow
 def test_design_mean_load_is_the_periodic_mean(gm):
     """Mean definition: the HB mean of the input mesh is W1 exactly, the other mesh carries W2 by torque
     balance, and the independent integration with the same design and load gives the same means."""
@@ -122,6 +125,7 @@ def test_verify_design_flags_the_issue_optimum(gm):
     assert c["speed_rad_s"] == 160.0 and c["mesh"] == "S1" and c["value"] > 1.44
 
 
+@pytest.mark.slow
 def test_failed_check_is_resolved_with_tightened_limits(gm):
     """The harmonic order pinned at 4 (hb_order_max = 4): the first optimum fails the time-integration
     check and is re-solved with a tightened limit until it passes; the result really meets K_v <= 1.44

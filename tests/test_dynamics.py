@@ -196,6 +196,7 @@ def test_sinusoid_and_constant_laws_against_formula(gm):
     assert k1[[e[0] for e in g1.elements].index("S1")] == pytest.approx(1.75e8, rel=1e-14)
 
 
+@pytest.mark.slow
 def test_fourier_law_against_formula(tmp_path):
     from geardyn.derive.pipeline import run_derive
 

@@ -47,6 +47,7 @@ def _ev30_matrix(A, subs) -> np.ndarray:
     return np.array([[_ev30(a, subs) for a in row] for row in sp.Matrix(A).tolist()], dtype=float)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", MODELS)
 def test_casadi_equals_sympy_at_random_points(symbolic, name):
     s, N, _ = symbolic[name]
@@ -73,6 +74,7 @@ def test_casadi_equals_sympy_at_random_points(symbolic, name):
                               rtol=1e-9, atol=1e-9 * abs(f).max())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", MODELS)
 def test_dK_dp_equals_sympy_derivative(symbolic, name):
     s, N, _ = symbolic[name]
@@ -88,6 +90,7 @@ def test_dK_dp_equals_sympy_derivative(symbolic, name):
         assert np.allclose(dM[:, :, k], refM, rtol=1e-12, atol=1e-15), nm
 
 
+@pytest.mark.slow
 def test_element_assembly_identity(any_model):
     """K_mean = B^T diag(k_mean) B: the element matrix and the assembled matrix agree."""
     B, k = any_model.B(), any_model.element_stiffness_mean()
@@ -95,6 +98,7 @@ def test_element_assembly_identity(any_model):
     assert np.allclose(B.T @ np.diag(k) @ B, K, rtol=1e-12, atol=1e-9 * abs(K).max())
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", MODELS)
 def test_regeneration_is_byte_identical_to_committed(tmp_path, name):
     """Regenerate in a subprocess with a different hash seed; every file must equal the committed one."""
@@ -118,6 +122,7 @@ def _copy_model(tmp_path, name="two_stage"):
     return dst
 
 
+@pytest.mark.slow
 def test_stale_model_is_refused_with_the_command(tmp_path):
     from geardyn.derive.pipeline import run_derive
 
@@ -134,6 +139,7 @@ def test_stale_model_is_refused_with_the_command(tmp_path):
     load_generated(mfile, root)
 
 
+@pytest.mark.slow
 def test_hand_edited_generated_file_is_refused(tmp_path):
     from geardyn.derive.pipeline import run_derive
 
@@ -152,6 +158,7 @@ def test_missing_generated_model_is_refused(tmp_path):
         load_generated(mfile, tmp_path / "empty")
 
 
+@pytest.mark.slow
 def test_failed_derive_leaves_previous_generated_intact(tmp_path, monkeypatch):
     from geardyn.derive import pipeline
 
@@ -208,6 +215,7 @@ def test_runtime_never_imports_sympy():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+@pytest.mark.slow
 def test_user_copy_reusing_a_builtin_name_cannot_overwrite_shipped_artefacts(tmp_path):
     """A copy of two_stage.toml keeps the name two_stage: it is derived beside itself, not over the shipped one."""
     from geardyn.derive.pipeline import run_derive
@@ -221,6 +229,7 @@ def test_user_copy_reusing_a_builtin_name_cannot_overwrite_shipped_artefacts(tmp
     assert load_generated("two_stage").directory == default_generated_root() / "two_stage"
 
 
+@pytest.mark.slow
 def test_next_derive_removes_leftovers_of_a_killed_derive_and_nothing_else(tmp_path):
     """A kill between mkdtemp and the swap leaves .<model>.new-XXXXXXXX / .<model>.old-XXXXXXXX behind."""
     import tempfile

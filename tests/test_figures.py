@@ -183,6 +183,7 @@ def _sweep_and_campbell(sw):
     return sweep_figures(sw)
 
 
+@pytest.mark.slow
 def test_many_close_peaks_are_merged_and_readable():
     """Twelve peaks, pairs 0.5 % apart seen by two meshes, clusters 3-5 % apart: one label per pair, no overlaps."""
     peaks = []
@@ -225,6 +226,7 @@ def default_sweep():
     return speed_sweep(gm, load=static_load(gm))
 
 
+@pytest.mark.slow
 def test_default_sweep_attribution(default_sweep):
     """Every attributed peak lies within its tolerance; the 118 rad/s peak (2 f_S1 = 1350 Hz, 12 % above mode 2)
     is unattributed; the 155 rad/s peak seen by S2 belongs to f_S1 at mode 1, not to 4 f_S2 (5 % off mode 2)."""
@@ -265,6 +267,7 @@ def _check_all(figs, expected):
         plt.close(fig)
 
 
+@pytest.mark.slow
 def test_default_sweep_figures_readable(default_sweep):
     from geardyn.runtime.report_dynamics import sweep_figures
     from geardyn.runtime.sweep import stiffness_study
@@ -274,6 +277,7 @@ def test_default_sweep_figures_readable(default_sweep):
 
 
 # ---------------------------------------------------------------- every other figure of `geardyn run`
+@pytest.mark.slow
 def test_simulate_figures_readable():
     from geardyn.runtime.dynamics import simulate
     from geardyn.runtime.report_dynamics import simulate_figures
@@ -283,6 +287,7 @@ def test_simulate_figures_readable():
     _check_all(simulate_figures(gm, res), ["dyn_time_history.png", "dyn_spectrum.png"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["two_stage", "two_stage_inline", "single_stage"])
 def test_modal_figures_readable(name):
     from geardyn.runtime.report import modal_figures, modal_report
@@ -313,6 +318,7 @@ def test_mode_shape_legend_names_the_bars():
     plt.close(axes[0].figure)
 
 
+@pytest.mark.slow
 def test_mesh_figures_readable_and_no_wrap_segment():
     """One x axis per quantity, and the mesh-stiffness curve is one cycle: no segment back from f -> 1 to f = 0."""
     from geardyn.runtime.model import load_model

@@ -74,6 +74,7 @@ def _envelope_gap(gear, X, Y, n_pos=40000):
     return best, span * r / n_pos
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("z,x", [(29, 0.0), (36, 0.0), (90, 0.0), (100, 0.0), (20, 0.3), (40, -0.3), (12, 0.0)])
 def test_trochoid_lies_on_the_simulated_cut(z, x):
     """Every analytic fillet point is on the boundary of the simulated cut: its min signed

@@ -179,6 +179,7 @@ def _check_accepted_train(base: str, train: GearTrain):
         pass  # a stated numerical refusal (SolverError), not a crash
 
 
+@pytest.mark.slow
 @settings(FUZZ, max_examples=800)
 @given(mutated(_MODEL_DATA))
 def test_fuzz_model_documents(case):
@@ -191,6 +192,7 @@ def test_fuzz_model_documents(case):
     _check_accepted_train(base, train)
 
 
+@pytest.mark.slow
 @settings(FUZZ, max_examples=500)
 @given(mutated(_PROBLEM_DATA))
 def test_fuzz_problem_documents(case):

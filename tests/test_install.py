@@ -13,6 +13,7 @@ import json
 import textwrap
 import tomllib
 
+import pytest
 from declared_deps import (
     ROOT,
     allowed_top_level,
@@ -40,6 +41,7 @@ def test_the_hook_refuses_an_undeclared_package():
     assert "refused" in r.stdout and "pytest" in refused(r)
 
 
+@pytest.mark.slow
 def test_every_module_imports_with_declared_dependencies_only():
     """Every module of every package in pyproject's package list, and every generated model module."""
     code = textwrap.dedent(f"""
@@ -73,6 +75,7 @@ def test_every_module_imports_with_declared_dependencies_only():
     assert json.loads(out["FAILED"]) == {}, (json.loads(out["FAILED"]), refused(r))
 
 
+@pytest.mark.slow
 def test_every_cli_command_runs_with_declared_dependencies_only(tmp_path):
     """Each sub-command once, on a built-in model with fast options, figures included."""
     from geardyn.cli import build_parser
@@ -86,6 +89,10 @@ def test_every_cli_command_runs_with_declared_dependencies_only(tmp_path):
         for key, val in (("hb_order", 1), ("prescreen_points", 2), ("starts", 1)):
             assert key in data["solver"], key
             text = text.replace(f"\n{key} = {data['solver'][key]}", f"\n{key} = {val}")
+        # a coarse harmonic balance is accepted: with the default hb_tol, order 1 is raised at the optimum and
+        # re-solved until the estimate passes (lightest_shaft 155 s; with hb_tol = 0.5, 4 s); the command is under test here
+        assert "hb_tol" not in data["solver"] and text.count("\n[solver]\n") == 1
+        text = text.replace("\n[solver]\n", "\n[solver]\nhb_tol = 0.5\n")
         light[prob] = tmp_path / f"{prob}.toml"
         light[prob].write_text(text)
     o = tmp_path / "out"

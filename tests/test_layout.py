@@ -140,6 +140,7 @@ def test_coincidence_speed_formula():
     assert [(x["mode"], x["mesh"]) for x in c] == [(2, "S1")]
 
 
+@pytest.mark.slow
 def test_critical_speed_shift_by_time_integration(freqs):
     """With constant mesh stiffness the f_S1 resonance of mode 2 is where the independent undamped
     frequency puts it: 2 pi f_2 / 36.  Tolerance 0.5 %: damping (2-3 %) and the other modes' background

@@ -33,6 +33,7 @@ def test_common_period_from_tooth_counts(gm):
     assert D.common_period_mesh_cycles(gm) == {"S1": int(36 * T_rev), "S2": int(Fraction(58, 5) * T_rev)} == {"S1": 90, "S2": 29}
 
 
+@pytest.mark.slow
 def test_wind_up_carries_the_stated_mean_force(gm):
     """The periodic mean S1 force equals the stated 4800 N: from the package's own RK4 steady state to 1e-9,
     and from an independent DOP853 quadrature over one period to 1e-6 (the RK4 periodic orbit differs from

@@ -119,6 +119,7 @@ def test_fourier_noise_does_not_reach_zero_harmonics_or_their_phases():
         assert [(h.amplitude, h.phase) for h in harm] == [(4e7, 0.0), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name,seed", [("two_stage", 1), ("two_stage_geometry", 2)])
 def test_perturbed_numerics_regenerate_the_committed_bytes(monkeypatch, name, seed):
     """two_stage: eigenvalues in the cross-check; two_stage_geometry: the PE mesh stiffness, its FFT,
@@ -191,6 +192,7 @@ def test_an_equation_relevant_edit_changes_the_code_hash():
     assert source_hash(_replace(src, '"N/m"', '"N/mm"')) != source_hash(src)
 
 
+@pytest.mark.slow
 def test_staleness_key_holds_no_python_or_machine_version(tmp_path, monkeypatch):
     """Derive, then pretend to be another Python on another machine: the model is still fresh."""
     import json
@@ -263,6 +265,7 @@ def test_code_hash_is_the_same_on_other_python_versions():
     {"law": "tabulated", "unit": "N/m", "harmonics": 4, "phase": "0 deg",
      "values": [2.4e8, 2.46e8, 2.35e8, 2.11e8, 1.9e8, 1.81e8, 1.79e8, 1.64e8, 1.54e8, 1.65e8, 1.89e8, 2.1e8]},
 ])
+@pytest.mark.slow
 def test_perturbed_numerics_keep_the_bytes_of_the_other_laws(monkeypatch, law):
     """The laws no built-in model uses: the rectangular window's constants (cos, sin, tanh mean) reach
     model_casadi.py and equations.md as numbers, the tabulated law's FFT and the Rayleigh coefficients

@@ -212,6 +212,7 @@ def test_verify_points_never_a_traceback(capsys, tmp_path, points):
     assert time.perf_counter() - t0 < 30.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("argv,field", [(["sweep", "--workers", "1000"], "workers"), (["sweep", "--workers", "0"], "workers"),
                                         (["sweep", "--n", "10000000"], "n"),
                                         (["sweep", "--w-min", "0.01", "--w-max", "1"], "speeds")])
@@ -278,6 +279,7 @@ def _without_bearings(text, gears=None):
     return "\n".join(out) + "\n"
 
 
+@pytest.mark.slow
 def test_strain_free_motions_count_is_structural():
     """Nullity of B: 0 for the prescribed train, 1 for the free train (its rigid rotation)."""
     from geardyn.runtime.generated_model import load_generated
@@ -298,6 +300,7 @@ def test_strain_free_motions_count_is_structural():
     assert strain_free_motions(np.delete(B, rows, axis=0)).shape[1] == 2
 
 
+@pytest.mark.slow
 def test_train_without_bearings_is_refused(tmp_path, capsys):
     """The issue's case: 0 Hz modes without warning and a static S2 load of -4110 N with exit 0."""
     p = _variant(tmp_path, "nobear", _without_bearings(_model_text("single_stage"), gears=None), base="single_stage")
@@ -310,6 +313,7 @@ def test_train_without_bearings_is_refused(tmp_path, capsys):
         assert "declare 1" in err and "no bearing on P, G" in err
 
 
+@pytest.mark.slow
 def test_extreme_in_range_stiffness_to_mass_ratio_is_refused(tmp_path, capsys):
     """Each value inside its range, the combination (1 mg on 10 N/nm next to 1.6 kg on 4e8 N/m) too wide."""
     text = _model_text("single_stage").replace('mass = "0.22 kg"', 'mass = "1e-6 kg"').replace(

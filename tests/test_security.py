@@ -45,6 +45,7 @@ def _model_with_bearing(tmp_path, bearing_name: str):
     return f
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["subscript", "assignment", "newline", "space"])
 def test_hostile_bearing_name_is_refused_and_runs_nothing(tmp_path, kind):
     marker = tmp_path / "PWNED"
@@ -117,6 +118,7 @@ def test_element_names_must_not_clash(data):
     assert p.value == "intermediate_lateral" and "shafts.intermediate" in p.field
 
 
+@pytest.mark.slow
 def test_emitter_refuses_a_name_that_got_past_validation(tmp_path):
     """Defence in depth: a GearTrain built around the validator is still refused at emission time."""
     from geardyn.derive import pipeline
@@ -136,6 +138,7 @@ def test_emitter_refuses_a_name_that_got_past_validation(tmp_path):
     assert {p.name: p.read_bytes() for p in (root / "copy").iterdir()} == before
 
 
+@pytest.mark.slow
 def test_uncompilable_emission_aborts_derive_and_keeps_previous(tmp_path, monkeypatch, capsys):
     from geardyn.cli import main
     from geardyn.derive import pipeline
@@ -187,6 +190,7 @@ def test_audit_refuses_anything_but_casadi_arithmetic(line, what):
     assert what in str(e.value)
 
 
+@pytest.mark.slow
 def test_tampered_generated_module_is_refused_even_with_a_matching_manifest(tmp_path):
     """Hash check: an edit is refused.  Audit: even an edit whose manifest was rewritten to match never runs."""
     import hashlib

@@ -170,6 +170,7 @@ def fits():
     return {name: fit_table2(gm, cases[name], starts=8) for name in ("source_ranges", "all_free")}
 
 
+@pytest.mark.slow
 def test_bounded_fit_against_independent_checks(report, fits):
     """The best fit inside the source's ranges: (1) its frequencies are those of the independent assembly at its
     parameters; (2) no residual beats the Courant-Fischer bracket; (3) no point of a dense 9^4 log grid of the box
@@ -199,6 +200,7 @@ def test_bounded_fit_against_independent_checks(report, fits):
     assert 0.3 < r.rms < 0.6  # the misfit is large: about a factor 1.6 in frequency, RMS
 
 
+@pytest.mark.slow
 def test_exact_fit_needs_stiffnesses_outside_the_stated_ranges(fits):
     r = fits["all_free"]
     assert r.max_abs < 1e-6  # six frequencies, eight free stiffnesses: an exact fit exists

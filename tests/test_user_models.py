@@ -40,6 +40,7 @@ def package_tree():
     return _tree(default_generated_root())
 
 
+@pytest.mark.slow
 def test_every_command_looks_beside_the_model_file(tmp_path, capsys, package_tree, monkeypatch):
     """Before a derive, each command that loads the model reports it missing in <model folder>/generated/."""
     mfile = _user_copy(tmp_path / "models", "two_stage", "my_train")
@@ -86,6 +87,7 @@ def test_every_command_looks_beside_the_model_file(tmp_path, capsys, package_tre
     assert not (default_generated_root() / "my_train").exists()
 
 
+@pytest.mark.slow
 def test_derive_writes_beside_the_model_file_not_into_the_package(tmp_path, capsys, package_tree):
     """A copy of a built-in under its own name, and one that keeps the built-in's name."""
     from geardyn.runtime.generated_model import load_generated
@@ -124,6 +126,7 @@ def test_a_user_model_is_refused_inside_the_package_generated(tmp_path, package_
     assert _tree(default_generated_root()) == package_tree
 
 
+@pytest.mark.slow
 def test_an_unwritable_generated_root_is_a_clear_error(tmp_path):
     from geardyn.derive.pipeline import run_derive
 
