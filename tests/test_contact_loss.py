@@ -42,6 +42,7 @@ def test_flag_against_independent_integration(gm, w, lost):
         assert st["S1"]["min"] < -5000.0  # far below zero, not a marginal case
 
 
+@pytest.mark.slow
 def test_sweep_flags_shades_and_reports(gm):
     speeds = np.linspace(150.0, 160.0, 21)
     sw = speed_sweep(gm, speeds=speeds, workers=1)

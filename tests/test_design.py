@@ -389,6 +389,7 @@ def test_failed_solve_raises_solver_error(gm):
 # --------------------------------------------------------------------------
 # CLI and figures
 # --------------------------------------------------------------------------
+@pytest.mark.slow
 def test_cli_optimize_json_and_failure(tmp_path, capsys):
     from geardyn.cli import main
 

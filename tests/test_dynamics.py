@@ -239,6 +239,7 @@ def _toml(d, prefix=""):
 
 
 # ---------------------------------------------------------------- backends
+@pytest.mark.slow
 def test_compiled_and_fallback_paths_agree(gm, load, monkeypatch, capsys):
     if D.c_compiler() is None:
         pytest.skip("no C compiler")
@@ -254,6 +255,7 @@ def test_compiled_and_fallback_paths_agree(gm, load, monkeypatch, capsys):
 
 
 # ---------------------------------------------------------------- sweep
+@pytest.mark.slow
 def test_small_sweep_and_critical_speed_attribution(gm, load):
     """A resonance found by the sweep sits where a mesh harmonic meets a natural frequency."""
     f1 = modal_analysis(gm).frequencies_hz[0]

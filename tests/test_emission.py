@@ -207,6 +207,7 @@ def test_manifest_records_inputs_and_versions(default_model):
     assert "DO NOT EDIT" in head[0] and man["input_hash"] in head[2]
 
 
+@pytest.mark.slow
 def test_runtime_never_imports_sympy():
     code = ("import sys; from geardyn.runtime.generated_model import load_generated;"
             "from geardyn.runtime.modal import modal_analysis, shaft_stiffness_sweep;"

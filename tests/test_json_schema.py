@@ -10,6 +10,8 @@ import json
 import re
 from pathlib import Path
 
+import pytest
+
 from geardyn.cli import main
 from geardyn.runtime.jsonout import SCHEMA_VERSION, versioned
 
@@ -66,6 +68,7 @@ def _check(data, name):
     assert set(data) - {"schema_version"} - optional == KEYS[name] - optional, name
 
 
+@pytest.mark.slow
 def test_every_command_prints_versioned_json_with_the_documented_keys(tmp_path, capsys):
     out = tmp_path / "rep"
     common = ["--model", "single_stage", "--no-figures", "--out", str(out), "--json"]
@@ -84,6 +87,7 @@ def test_every_command_prints_versioned_json_with_the_documented_keys(tmp_path, 
     assert check["schema_version"] == SCHEMA_VERSION and "findings" in check
 
 
+@pytest.mark.slow
 def test_run_prints_and_writes_versioned_json(tmp_path, capsys):
     out = tmp_path / "run"
     _check(_json(capsys, ["run", "--model", "single_stage", "--no-figures", "--out", str(out), "--json"]), "run --json")

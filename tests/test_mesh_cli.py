@@ -36,6 +36,7 @@ def _annulus_bore(z):
     return math.sqrt((2 * J / m - m / (RHO * math.pi * b)) / 2)
 
 
+@pytest.mark.slow
 def test_cli_json_matches_direct_call_and_frequencies(tmp_path, capsys):
     rc = main(["mesh-stiffness", "--out", str(tmp_path), "--json"])
     cap = capsys.readouterr()

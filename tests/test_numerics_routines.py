@@ -79,6 +79,7 @@ def _builtin_matrices():
             yield f"{name}@{s}", gm.K_mean(p), gm.M(p)
 
 
+@pytest.mark.slow
 def test_scipy_eigh_equals_the_cholesky_reduction_on_every_builtin_model():
     from geardyn.runtime.modal import generalized_eig
 
@@ -129,6 +130,7 @@ def _greedy(Mc):
     return perm
 
 
+@pytest.mark.slow
 def test_shaft_sweep_tracking_and_events_equal_the_previous_rules_on_every_builtin_model():
     """The tracked families and the crossing/veering events, against a replay with the rules scipy replaced
     (greedy best-pair-first assignment; strict local minima of the relative gap)."""

@@ -31,6 +31,7 @@ def test_no_module_level_caches():
     assert not hasattr(dynamics, "_LAM_CACHE") and not hasattr(sweep, "_WORK")
 
 
+@pytest.mark.slow
 def test_step_rule_cache_belongs_to_the_model_object():
     """A cache keyed by id() can hand a new object the value of a dead one; this one cannot."""
     gm = load_generated("single_stage")
