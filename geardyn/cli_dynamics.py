@@ -55,29 +55,32 @@ def _emit(args, data, text):
         print(text)
 
 
+def _figures(args, gm, data: dict, text: str, make) -> str:
+    """Unless --no-figures: save ``make()`` ({file name: Figure}) in the report folder (its own index section),
+    list them under ``data["figures"]``; return the text with a line naming them."""
+    if args.no_figures:
+        return text
+    from geardyn.runtime.report_dynamics import save_figures
+    from geardyn.runtime.report_index import ReportSection
+
+    out = _out(args, gm.train.name)
+    out.mkdir(parents=True, exist_ok=True)
+    with ReportSection.for_command(args, out, gm.train):
+        data["figures"] = save_figures(make(), out)
+    return text + f"\nfigures: {', '.join(data['figures'])} in {out.resolve()}"
+
+
 def cmd_simulate(args) -> int:
     """``geardyn simulate``: one time response at a speed; exit code."""
     from geardyn.runtime.dynamics import check_speed, static_load
     from geardyn.runtime.generated_model import load_generated
-    from geardyn.runtime.report_dynamics import (
-        save_figures,
-        simulate_figures,
-        simulate_report,
-    )
+    from geardyn.runtime.report_dynamics import simulate_figures, simulate_report
 
     check_speed(args.speed, "--speed")
     gm = load_generated(args.model, args.generated)
     load = static_load(gm, mesh_force=args.load, basis=args.load_definition)
     res, s, text = simulate_report(gm, args.speed, load, args.mesh_periods, args.start, args.dt)
-    if not args.no_figures:
-        from geardyn.runtime.report_index import ReportSection
-
-        out = _out(args, gm.train.name)
-        out.mkdir(parents=True, exist_ok=True)
-        with ReportSection.for_command(args, out, gm.train):
-            s["figures"] = save_figures(simulate_figures(gm, res), out)
-        text += f"\nfigures: {', '.join(s['figures'])} in {out.resolve()}"
-    _emit(args, s, text)
+    _emit(args, s, _figures(args, gm, s, text, lambda: simulate_figures(gm, res)))
     return 0
 
 
@@ -85,28 +88,13 @@ def cmd_sweep(args) -> int:
     """``geardyn sweep``: the speed sweep and the shaft-stiffness study; exit code."""
     from geardyn.runtime.dynamics import static_load
     from geardyn.runtime.generated_model import load_generated
-    from geardyn.runtime.progress import Progress
-    from geardyn.runtime.report_dynamics import save_figures, sweep_figures, sweep_text
-    from geardyn.runtime.sweep import check_speed_range, speed_sweep, stiffness_study
+    from geardyn.runtime.report_dynamics import sweep_figures, sweep_report
+    from geardyn.runtime.sweep import check_speed_range
 
     speeds = check_speed_range(args.w_min, args.w_max, args.n)
     gm = load_generated(args.model, args.generated)
     load = static_load(gm, mesh_force=args.load, basis=args.load_definition)
-    prog = Progress("sweep", len(speeds), enabled=not args.json)
-    sw = speed_sweep(gm, speeds=speeds, load=load, workers=args.workers, progress=prog)
-    study = None
-    if gm.train.shafts and not args.no_stiffness_study:
-        study = stiffness_study(gm, 120.0, load_force=args.load, progress=Progress("stiffness study", 9, enabled=not args.json),
-                                basis=args.load_definition)
-    data = {"sweep": sw.to_dict(), "stiffness_study": study}
-    text = sweep_text(sw, study)
-    if not args.no_figures:
-        from geardyn.runtime.report_index import ReportSection
-
-        out = _out(args, gm.train.name)
-        out.mkdir(parents=True, exist_ok=True)
-        with ReportSection.for_command(args, out, gm.train):
-            data["figures"] = save_figures(sweep_figures(sw, study), out)
-        text += f"\nfigures: {', '.join(data['figures'])} in {out.resolve()}"
-    _emit(args, data, text)
+    sw, study, data, text = sweep_report(gm, speeds, load, workers=args.workers, study=not args.no_stiffness_study,
+                                         load_force=args.load, basis=args.load_definition, progress=not args.json)
+    _emit(args, data, _figures(args, gm, data, text, lambda: sweep_figures(sw, study)))
     return 0

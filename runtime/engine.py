@@ -53,6 +53,15 @@ def _notice(msg):
     print(f"geardyn: {msg}", file=sys.stderr)
 
 
+def rk4_step(f, t, x, h):
+    """One classical RK4 step of ``xdot = f(t, x)`` from (t, x) with step h (symbolic or numeric operands)."""
+    k1 = f(t, x)
+    k2 = f(t + h / 2, x + h / 2 * k1)
+    k3 = f(t + h / 2, x + h / 2 * k2)
+    k4 = f(t + h, x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 class Engine:
     """RK4 chunk functions for one generated model: compiled C (default) or CasADi VM.
 
@@ -72,13 +81,7 @@ class Engine:
         x = ca.SX.sym("x", self.nx)
         t, h, w = ca.SX.sym("t"), ca.SX.sym("h"), ca.SX.sym("w")
         p, u = ca.SX.sym("p", self.np_), ca.SX.sym("u", self.nu)
-        def f(tt, xx):
-            return fx(tt, xx, p, w, u)
-        k1 = f(t, x)
-        k2 = f(t + h / 2, x + h / 2 * k1)
-        k3 = f(t + h / 2, x + h / 2 * k2)
-        k4 = f(t + h, x + h * k3)
-        xn = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        xn = rk4_step(lambda tt, xx: fx(tt, xx, p, w, u), t, x, h)
         d_, _, F_, _ = fel(t + h, xn, p, w, u)
         # affine system xdot = A(t) x + b(t): the monodromy step on [Phi | x_p]
         X = ca.SX.sym("X", self.nx, self.nx + 1)
@@ -87,13 +90,7 @@ class Engine:
         A = ca.jacobian(ex, xs)
         b = ca.substitute(ex, xs, ca.DM.zeros(self.nx))
         fa = ca.Function("fa", [t, X, p, w, u], [ca.mtimes(A, X) + ca.horzcat(ca.SX.zeros(self.nx, self.nx), b)])
-        def g(tt, XX):
-            return fa(tt, XX, p, w, u)
-        K1 = g(t, X)
-        K2 = g(t + h / 2, X + h / 2 * K1)
-        K3 = g(t + h / 2, X + h / 2 * K2)
-        K4 = g(t + h, X + h * K3)
-        Xn = X + h / 6 * (K1 + 2 * K2 + 2 * K3 + K4)
+        Xn = rk4_step(lambda tt, XX: fa(tt, XX, p, w, u), t, X, h)
         # hoist what depends only on the per-run constants (p, w, u, h) out of the step loop,
         # after common-subexpression elimination (RK4 stages share their trig terms)
         par = ca.vertcat(p, w, u, h)

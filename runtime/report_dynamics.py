@@ -138,6 +138,40 @@ def sweep_text(sw, study=None) -> str:
     return "\n".join(L)
 
 
+def sweep_report(gm, speeds, load, workers: int | None = None, study: bool = True, load_force: float | None = None,
+                 basis="mean", progress: bool = True):
+    """The speed sweep and (for a model with a shaft, unless `study` is False) the shaft-stiffness study at
+    120 rad/s, as ``geardyn sweep`` prints them.
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    speeds : numpy.ndarray
+        Input speeds (rad/s).
+    load : StaticLoad
+        The sweep's load.
+    workers : int, optional
+        Worker processes (default: up to 2).
+    study : bool
+        Run the shaft-stiffness study.
+    load_force : float, optional
+        The study's stated mesh force (N; default the source's 4800 N) and `basis` what it means.
+    progress : bool
+        Show progress on stderr.
+
+    Returns
+    -------
+    (SpeedSweep, dict or None, dict, str)
+        The sweep, the study, the JSON data ``{"sweep", "stiffness_study"}`` and the text.
+    """
+    sw = speed_sweep(gm, speeds=speeds, load=load, workers=workers, progress=Progress("sweep", len(speeds), enabled=progress))
+    st = None
+    if gm.train.shafts and study:
+        st = stiffness_study(gm, 120.0, load_force=load_force, progress=Progress("stiffness study", 9, enabled=progress),
+                             basis=basis)
+    return sw, st, {"sweep": sw.to_dict(), "stiffness_study": st}, sweep_text(sw, st)
+
+
 def sweep_figures(sw, study=None) -> dict:
     """The sweep figures as written by ``geardyn sweep`` / ``geardyn run``: {file name: Figure} (not saved)."""
     import matplotlib

@@ -209,6 +209,13 @@ def _run_forked(ctx, gm, blocks, workers, load, p, tol, backend, on_block):
         results.close()
 
 
+def true_runs(flags) -> list[tuple[int, int]]:
+    """(first, last) index of every maximal run of True in a sequence of booleans (both ends included)."""
+    f = np.r_[False, np.asarray(flags, dtype=bool), False]
+    d = np.diff(f.astype(np.int8))
+    return [(int(a), int(b) - 1) for a, b in zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True)]
+
+
 @dataclass
 class SpeedSweep:
     """Reduced periodic steady states over a list of speeds (``speed_sweep``), with modes and critical speeds."""
@@ -239,18 +246,7 @@ class SpeedSweep:
 
     def contact_loss_ranges(self) -> list[tuple[float, float]]:
         """Contiguous speed ranges (first, last sampled speed, rad/s) with contact loss on any mesh."""
-        flag = self.contact_loss()
-        out, i = [], 0
-        while i < len(flag):
-            if flag[i]:
-                j = i
-                while j + 1 < len(flag) and flag[j + 1]:
-                    j += 1
-                out.append((float(self.speeds[i]), float(self.speeds[j])))
-                i = j + 1
-            else:
-                i += 1
-        return out
+        return [(float(self.speeds[i]), float(self.speeds[j])) for i, j in true_runs(self.contact_loss())]
 
     @property
     def unstable_speeds(self) -> np.ndarray:
@@ -490,19 +486,10 @@ def critical_speeds(sw: SpeedSweep, min_prominence: float = 0.15, window: int = 
                         "dynamic_factor": sw.results[i][m]["dynamic_factor"],
                         "min_N": float(sw.results[i][m]["min"]), "contact_loss": contact_loss(sw.results[i][m]["min"]), **best})
     # unstable zones
-    st = [i["stable"] for i in sw.info]
-    i = 0
-    while i < len(st):
-        if not st[i]:
-            j = i
-            while j + 1 < len(st) and not st[j + 1]:
-                j += 1
-            out.append({"mesh": None, "speed_rad_s": float(sw.speeds[i]), "speed_end_rad_s": float(sw.speeds[j]),
-                        "kind": "parametric instability (Floquet multiplier > 1)",
-                        "max_multiplier": float(max(sw.info[k]["rho"] for k in range(i, j + 1)))})
-            i = j + 1
-        else:
-            i += 1
+    for i, j in true_runs([not info["stable"] for info in sw.info]):
+        out.append({"mesh": None, "speed_rad_s": float(sw.speeds[i]), "speed_end_rad_s": float(sw.speeds[j]),
+                    "kind": "parametric instability (Floquet multiplier > 1)",
+                    "max_multiplier": float(max(sw.info[k]["rho"] for k in range(i, j + 1)))})
     return sorted(out, key=lambda c: c["speed_rad_s"])
 
 

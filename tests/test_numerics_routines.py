@@ -218,3 +218,20 @@ def test_the_table2_fit_jacobian_equals_central_differences():
         up = frequencies_at(gm, nominal | {k: nominal[k] * math.exp(h)})
         dn = frequencies_at(gm, nominal | {k: nominal[k] * math.exp(-h)})
         np.testing.assert_allclose(J[:, j], (np.log(up) - np.log(dn)) / (2 * h), atol=1e-7, err_msg=k)
+
+
+# ----------------------------------------------------------------------------- runs of flags
+def test_true_runs_are_the_maximal_runs():
+    """Every index inside a run is True, the neighbours outside it are False, and the runs cover every True."""
+    from geardyn.runtime.sweep import true_runs
+
+    rng = np.random.default_rng(5)
+    assert true_runs([]) == [] and true_runs([False]) == [] and true_runs([True, True]) == [(0, 1)]
+    for _ in range(500):
+        f = rng.random(int(rng.integers(0, 40))) < 0.4
+        runs = true_runs(f)
+        covered = np.zeros(f.size, dtype=bool)
+        for a, b in runs:
+            assert f[a:b + 1].all() and (a == 0 or not f[a - 1]) and (b == f.size - 1 or not f[b + 1])
+            covered[a:b + 1] = True
+        assert np.array_equal(covered, f)
