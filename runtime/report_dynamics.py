@@ -10,7 +10,8 @@ import numpy as np
 from . import jsonout
 from .dynamics import simulate, static_load
 from .progress import Progress
-from .sweep import speed_sweep, stiffness_study
+from .stiffness_study import stiffness_study
+from .sweep import speed_sweep
 
 FIG_DPI = 110  # figures are laid out, checked (tests/figcheck.py) and saved at this resolution
 

@@ -84,7 +84,15 @@ def elastic_spectral_radius(gm: GeneratedModel, mu: np.ndarray) -> float:
 
 
 def floquet(gm: GeneratedModel, speed: float, load: StaticLoad | None = None, p=None, backend="auto"):
-    """(Phi, x_p, multipliers, T, h, N) over the common period at `speed`."""
+    """The monodromy of the discretised periodic system over one common period at `speed` (rad/s).
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray, numpy.ndarray, float, float, int)
+        The state-transition matrix Phi, the particular solution x_p from x = 0, the Floquet
+        multipliers (complex, largest modulus first), the period T (s), the step h (s) and the
+        number of steps N.
+    """
     w = check_speed(speed)
     p = gm._p(p)
     load = load or static_load(gm, p=p)
@@ -335,6 +343,31 @@ def periodic_steady_state(gm: GeneratedModel, speed: float, load: StaticLoad | N
     A mean-basis load (``dynamics.LoadBasis.MEAN``, prescribed input rotation) has its
     wind-up solved here so that the periodic mean mesh force equals the stated one; the
     returned ``SteadyState.load`` (and ``response.static``) carries it.
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    speed : float
+        Input speed (rad/s).
+    load : StaticLoad, optional
+        Default ``static_load(gm)``.
+    p : array, optional
+        Parameter vector (default nominal).
+    backend : {'auto', 'compiled', 'vm'}
+    method : {'monodromy', 'extrapolation'}
+        Exact fixed point with Floquet multipliers, or extrapolated shooting (monodromy fallback).
+    tol : float
+        Periodicity residual accepted by the extrapolation.
+    with_response : bool
+        Trace one period and return it as a Response.
+    max_iter : int
+        Shooting periods at most (extrapolation).
+    refine : int
+        Divide the automatic step by this (1..8).
+
+    Returns
+    -------
+    SteadyState
     """
     w = check_speed(speed)
     p = gm._p(p)

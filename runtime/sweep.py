@@ -1,4 +1,4 @@
-"""Speed sweep (run-up) and shaft-stiffness study of the periodic steady state.
+"""Speed sweep (run-up) of the periodic steady state: reduced results, critical speeds and their attribution.
 
 Every speed is solved for its periodic steady state over the common mesh period
 (``steady_state``: extrapolated shooting, monodromy when that is slow or the
@@ -27,10 +27,10 @@ from .engine import Engine
 from .fourier import fourier_coefficients
 from .generated_model import GeneratedModel
 from .limits import check_budget, check_size, rk4_seconds
-from .load import LoadBasis, StaticLoad, static_load
-from .modal import modal_analysis, modal_damping_ratios, shaft_multiplier_params
+from .load import StaticLoad, static_load
+from .modal import modal_analysis, modal_damping_ratios
 from .response import contact_loss
-from .steady_state import period_forces, periodic_solution, periodic_steady_state
+from .steady_state import period_forces, periodic_solution
 from .timegrid import (
     check_speed,
     common_period,
@@ -286,7 +286,37 @@ def _nanmax_abs(v) -> float | None:
 def speed_sweep(gm: GeneratedModel, speeds=None, w_min: float = 10.0, w_max: float = 300.0, n: int = 300,
                 load: StaticLoad | None = None, p=None, tol: float = 1e-5, workers: int | None = None,
                 backend: str = "auto", progress=None) -> SpeedSweep:
-    """Periodic steady state at every speed; reduced results only (see the module docstring)."""
+    """Periodic steady state at every speed; reduced results only (see the module docstring).
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    speeds : array_like, optional
+        Input speeds (rad/s); default ``linspace(w_min, w_max, n)``.
+    w_min, w_max : float
+        Speed range (rad/s) when `speeds` is None.
+    n : int
+        Number of speeds when `speeds` is None.
+    load : StaticLoad, optional
+        Default ``static_load(gm)`` (the source's mean 4800 N on the first mesh).
+    p : array, optional
+        Parameter vector (default nominal).
+    tol : float
+        Periodicity residual |x(T) - x0| / |x0| (state-scaled) accepted by the extrapolated shooting.
+    workers : int, optional
+        Forked worker processes (default up to 2; 1 runs in this process).
+    backend : {'auto', 'compiled', 'vm'}
+        RK4 engine.
+    progress : callable, optional
+        ``progress(done, total)``.
+
+    Returns
+    -------
+    SpeedSweep
+        Per speed the reduced mesh and element forces (N, N*m) or None where no stable periodic
+        solution exists, the Floquet information, natural frequencies (Hz), modal damping and the
+        critical speeds (:func:`critical_speeds`).
+    """
     import time
 
     t0 = time.perf_counter()
@@ -491,56 +521,3 @@ def critical_speeds(sw: SpeedSweep, min_prominence: float = 0.15, window: int = 
                     "kind": "parametric instability (Floquet multiplier > 1)",
                     "max_multiplier": float(max(sw.info[k]["rho"] for k in range(i, j + 1)))})
     return sorted(out, key=lambda c: c["speed_rad_s"])
-
-
-# --------------------------------------------------------------------------
-# shaft-stiffness study
-# --------------------------------------------------------------------------
-def stiffness_study(gm: GeneratedModel, speed: float = 120.0, multipliers=None, load_force: float | None = None,
-                    progress=None, backend: str = "auto", basis=LoadBasis.MEAN) -> dict:
-    """Dynamic loads on the gears of the intermediate shaft against its stiffness multiplier.
-
-    For each multiplier s (both shaft stiffnesses scaled, as in the modal study): the
-    periodic steady state at `speed` with the same stated load (`basis`: what it means); the forces on the two
-    gears the shaft joins (their bearing forces, the shaft shear force and torque) and
-    the mesh forces, mean and fluctuation; and the amplitudes of f_m2 and its harmonics.
-    """
-    w = check_speed(speed)
-    if not gm.train.shafts:
-        raise ModelError([Problem("shafts", "(none)", "the model has no shaft", "use a model with a [shafts.*] table")], gm.train.name)
-    s_list = np.asarray(multipliers if multipliers is not None else np.geomspace(0.25, 4.0, 9), float)
-    if s_list.size == 0 or np.any(s_list <= 0):
-        raise ModelError([Problem("multipliers", s_list.tolist(), "must be positive", "e.g. 0.25 .. 4")], "stiffness study")
-    shaft = next(iter(gm.train.shafts.values()))
-    ga, gb = shaft.gears
-    names = [e[0] for e in gm.elements]
-    bins = harmonic_bins(gm)
-    last = gm.meshes[-1]
-    rows = []
-    for i, s in enumerate(s_list):
-        p = shaft_multiplier_params(gm, float(s))
-        ss = periodic_steady_state(gm, w, static_load(gm, mesh_force=load_force, p=p, basis=basis), p, backend=backend)
-        load = ss.load
-        r = ss.response
-        F = r.force[:-1]
-        red = reduce_period(gm, F, load, bins, names)
-        row = {"multiplier": float(s), "stable": ss.stable, "max_floquet_multiplier": ss.max_multiplier,
-               "natural_frequencies_Hz": modal_analysis(gm, p).frequencies_hz.tolist(), "loads": {}, "spectral": {}}
-        for nm, lab in ((ga, f"bearing {ga}"), (gb, f"bearing {gb}"), (f"{shaft.name}_lateral", "shaft shear force"),
-                        (f"{shaft.name}_torsion", "shaft torque")):
-            if nm in names:
-                f = F[:, names.index(nm)]
-                row["loads"][lab] = {"element": nm, "mean": float(f.mean()), "peak_to_peak": float(np.ptp(f)),
-                                     "rms": float(np.std(f)), "static": float(load.element_force[names.index(nm)]),
-                                     "unit": "N*m" if "torsion" in nm else "N"}
-        for m in gm.meshes:
-            row["loads"][f"mesh {m}"] = {"element": m, "mean": red[m]["mean"], "peak_to_peak": red[m]["peak_to_peak"],
-                                         "rms": red[m]["rms"], "static": load.mesh_force[m], "unit": "N"}
-            amps = red[m]["harmonics"][last]
-            row["spectral"][m] = {f"{k} x f_{last}": a for k, a in enumerate(amps, start=1)}
-            row["spectral"][m]["energy_f_m2_harmonics_N2"] = float(sum(0.5 * a * a for a in amps))
-        rows.append(row)
-        if progress:
-            progress(i + 1, len(s_list))
-    return {"speed_rad_s": w, "shaft": shaft.name, "gears": [ga, gb], "f_m2_Hz": gm.train.mesh_frequency(last, w),
-            "mesh_of_f_m2": last, "rows": rows}

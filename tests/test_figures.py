@@ -270,7 +270,7 @@ def _check_all(figs, expected):
 @pytest.mark.slow
 def test_default_sweep_figures_readable(default_sweep):
     from geardyn.runtime.report_dynamics import sweep_figures
-    from geardyn.runtime.sweep import stiffness_study
+    from geardyn.runtime.stiffness_study import stiffness_study
 
     study = stiffness_study(load_generated("two_stage"), 120.0)
     _check_all(sweep_figures(default_sweep, study), ["dyn_sweep.png", "dyn_campbell.png", "dyn_stiffness_study.png"])

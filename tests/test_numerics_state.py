@@ -81,7 +81,7 @@ def test_a_worker_failure_is_raised_in_the_parent():
 # ----------------------------------------------------------------------------- module sizes
 # (import cycles: tests/test_architecture.py, which no longer lists dynamics <-> steady_state as known)
 NUMERIC_MODULES = ("dynamics", "load", "timegrid", "engine", "response", "steady_state", "sweep", "modal", "campbell",
-                   "spectra", "fourier", "jsonout", "report", "report_dynamics", "report_mesh", "report_run",
+                   "spectra", "fourier", "jsonout", "stiffness_study", "report", "report_dynamics", "report_mesh", "report_run",
                    "report_index", "plots", "plots_dynamics", "plots_mesh", "source_fit")
 
 
