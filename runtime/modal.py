@@ -187,7 +187,22 @@ def frequency_sensitivities(model: GeneratedModel, result: ModalResult | None = 
 
 
 def mac(A: np.ndarray, B: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Mass-weighted modal assurance criterion between the columns of A and B."""
+    """Mass-weighted modal assurance criterion between the columns of A and B.
+
+    ``MAC[j, k] = (a_j^T M b_k)^2 / ((a_j^T M a_j)(b_k^T M b_k))``: 1 for the same shape, 0 for M-orthogonal ones.
+
+    Parameters
+    ----------
+    A, B : numpy.ndarray, shape (n, m)
+        Mode shapes as columns.
+    M : numpy.ndarray, shape (n, n)
+        Mass matrix.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, m)
+        Dimensionless, in [0, 1].
+    """
     num = (A.T @ M @ B) ** 2
     den = np.outer(np.einsum("ik,ij,jk->k", A, M, A), np.einsum("ik,ij,jk->k", B, M, B))
     return num / den
@@ -245,7 +260,25 @@ def shaft_stiffness_sweep(model: GeneratedModel, multipliers, shaft: str | None 
     """Frequencies against the shaft-stiffness multiplier, modes tracked by MAC.
 
     Both the lateral and the torsional stiffness of the shaft are scaled by the
-    same multiplier, as in the source's "0.25x-4x shaft stiffness" study.
+    same multiplier, as in the source's "0.25x-4x shaft stiffness" study.  Families are
+    continued by the assignment with the largest total MAC (:func:`track_modes`); crossings
+    are sign changes between tracked families, veerings local minima (below 10 %) of the
+    relative gap between neighbouring sorted frequencies.
+
+    Parameters
+    ----------
+    model : GeneratedModel
+    multipliers : array_like
+        At least two positive, strictly increasing multipliers.
+    shaft : str, optional
+        The shaft (default every shaft).
+    progress : callable, optional
+        ``progress(done, total)``.
+
+    Returns
+    -------
+    ShaftSweep
+        Frequencies (Hz) sorted and tracked, the assignment, the weakest MAC per step and the events.
     """
     s = np.asarray(multipliers, dtype=float)
     if s.ndim != 1 or s.size < 2 or np.any(s <= 0) or np.any(np.diff(s) <= 0):
