@@ -12,7 +12,6 @@ import math
 
 import numpy as np
 import sympy as sp
-
 from scipy.linalg import eigh
 
 from geardyn.core import reproducible
@@ -20,7 +19,12 @@ from geardyn.core import reproducible
 from . import crosscheck_claims as C
 from . import source_transcription as S
 from .crosscheck_md import crosscheck_markdown
-from .system import LinearEOM, SymbolicTrain, element_stiffness_matrix
+from .system import (
+    LinearEOM,
+    SymbolicTrain,
+    element_stiffness_matrix,
+    mean_stiffness_matrix,
+)
 
 # model element -> source symbol (the source's two-stage train)
 ELEMENT_TO_SOURCE = {
@@ -225,7 +229,7 @@ def frequencies_numeric(sys_, eom, overrides=None):
     vals = {sys_.p[p.name]: p.value for p in sys_.params}
     if overrides:
         vals.update({sys_.p[k]: v for k, v in overrides.items()})
-    Kmean = eom.K.subs({sys_.p[k]: 0 for k in sys_.p if k.startswith("dk")})
+    Kmean = mean_stiffness_matrix(sys_, eom)
     K = np.array(Kmean.subs(vals).evalf(), dtype=float)
     M = np.array(eom.M.subs(vals).evalf(), dtype=float)
     lam, _ = eigh(K, M)
@@ -308,7 +312,7 @@ def crosscheck(sys_: SymbolicTrain, eom: LinearEOM) -> dict:
                 S.K_g2: S.SOURCE_VALUES["K_b"], S.K_p1g1: 1.75e8, S.K_p2g2: 1.75e8,
                 S.K_s: S.SOURCE_VALUES["K_s"], S.K_theta: S.SOURCE_VALUES["K_theta"]}
     nominal = {sys_.p[p.name]: p.value for p in sys_.params}
-    Kmean = eom.K.subs({sys_.p[k]: 0 for k in sys_.p if k.startswith("dk")})
+    Kmean = mean_stiffness_matrix(sys_, eom)
     props = [matrix_properties(S.K_PRINTED, _source_numeric(S.K_PRINTED, src_vals), "source (printed)"),
              matrix_properties(Kmean, np.array(Kmean.subs(nominal).evalf(), dtype=float), "derived K_mean")]
     eqs, third, missing_eqs = equation_comparison(sys_, eom)

@@ -22,6 +22,7 @@ import sympy as sp
 from scipy.linalg import eigh
 
 from . import source_transcription as S
+from .system import mean_stiffness_matrix
 
 SIG = 6  # significant digits of every computed float written to crosscheck.json
 
@@ -203,7 +204,7 @@ def frequency_bracket(eom, sys_, numeric: dict, ranges: dict) -> dict:
     ranges : dict
         {parameter name: (lower, upper)} for the varied stiffness parameters.
     """
-    Kmean = eom.K.subs({sys_.p[k]: 0 for k in sys_.p if k.startswith("dk")})
+    Kmean = mean_stiffness_matrix(sys_, eom)
 
     def freqs(over):
         vals = {sys_.p[k]: v for k, v in numeric.items()} | {sys_.p[k]: v for k, v in over.items()}

@@ -14,12 +14,12 @@ pass :func:`geardyn.core.emitted_code.audit_module` before it is written.
 from __future__ import annotations
 
 import sympy as sp
+
 from geardyn.core.errors import EmittedCodeError
 from geardyn.core.names import EMITTER_NAMES, clashes, is_plain_identifier
-
 from geardyn.core.reproducible import MODEL_DIGITS
 
-from .system import LinearEOM, SymbolicTrain
+from .system import LinearEOM, SymbolicTrain, mean_stiffness_matrix
 
 
 class CasadiPrinter:
@@ -113,7 +113,7 @@ def emit_module(sys_: SymbolicTrain, eom: LinearEOM, header: list[str]) -> str:
     np_ = len(sys_.params)
     nu = len(sys_.inputs)
     els = sys_.elements
-    Kmean = eom.K.subs({sys_.p[k]: 0 for k in sys_.p if k.startswith("dk")})
+    Kmean = mean_stiffness_matrix(sys_, eom)
     # first-order form x = [q, qd]
     Minv = eom.M.inv() if eom.M.is_diagonal() else None
     q, qd = sp.Matrix(sys_.q), sp.Matrix(sys_.qd)

@@ -53,8 +53,9 @@ def free_body_loads(sys_: SymbolicTrain) -> dict[tuple[str, str], list[tuple[str
         else:  # pragma: no cover - new element kinds must be given a free-body diagram
             raise NotImplementedError(el.kind)
     for b in tr.boundary.values():
-        if b.rotation == "free":
-            put("theta", b.gear, f"{b.role} torque", sys_.u[f"T_{b.role}"])
+        torque = b.applied_torque(sys_.u)
+        if torque is not None:
+            put("theta", b.gear, f"{b.role} torque", torque)
     for i, c in enumerate(sys_.coords):  # mass-proportional damping: -alpha m v on every body DOF
         a = sys_.mass_damping(i)
         if a != 0:

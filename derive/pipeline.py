@@ -22,7 +22,14 @@ from geardyn.core.emitted_code import audit_module
 from geardyn.core.errors import ModelError, Problem
 from geardyn.core.loading import load_model
 from geardyn.core.model import GearTrain
-from geardyn.core.provenance import GENERATOR, TOOLS, combined_hash, derivation_inputs, generated_root_for, package_version
+from geardyn.core.provenance import (
+    GENERATOR,
+    TOOLS,
+    combined_hash,
+    derivation_inputs,
+    generated_root_for,
+    package_version,
+)
 from geardyn.core.reproducible import MODEL_DIGITS
 
 from .emit import emit_module
@@ -71,7 +78,9 @@ def derive(train: GearTrain) -> dict:
     # the emitted text must parse, pass the CasADi-arithmetic audit and compile before anything is written
     audit_module(files[MODULE_FILE], f"generated/{train.name}/{MODULE_FILE}")
     files["equations.md"] = equations_markdown(sys_, newton, header)
-    from .crosscheck import crosscheck_files  # late: only this step reads the source transcription
+    from .crosscheck import (
+        crosscheck_files,  # late: only this step reads the source transcription
+    )
     files.update(crosscheck_files(sys_, newton, lagrange_ok=True))
     manifest = {
         "generator": GENERATOR,

@@ -25,11 +25,15 @@ Sign conventions
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import sympy as sp
 
-from geardyn.core.mesh_laws import window_constants
+from geardyn.core.elements import shaft as shaft_element
 from geardyn.core.model import GearTrain
+
+# what a law's expression() builds k(phi) and e(phi) with: SymPy here (the core never imports SymPy)
+SYMPY_OPS = SimpleNamespace(sin=sp.sin, cos=sp.cos, tanh=sp.tanh, const=lambda x: sp.Float(x, 17), zero=sp.Integer(0))
 
 
 @dataclass(frozen=True)
@@ -65,6 +69,7 @@ class SymbolicTrain:
         self.p = {pp.name: sp.Symbol(pp.name, real=True) for pp in self.params}
         self.inputs = train.inputs()
         self.u = {pp.name: sp.Symbol(pp.name, real=True) for pp in self.inputs}
+        self._by_role = {(pp.owner, pp.role, pp.order): self.p[pp.name] for pp in self.params}
         self.elements = self._elements()
 
     # ---- coordinates or prescribed inputs -------------------------------
@@ -90,36 +95,28 @@ class SymbolicTrain:
         order = self.train.mesh_order(mesh)
         return sp.Rational(order.numerator, order.denominator) * self.w_in * self.t
 
+    def param(self, owner: str, role: str, order: int | None = None) -> sp.Symbol:
+        """The symbol of ``owner``'s parameter of ``role`` (descriptor lookup: no name is decoded or rebuilt)."""
+        return self._by_role[(owner, role, order)]
+
     def mesh_stiffness(self, mesh: str) -> sp.Expr:
-        m = self.train.meshes[mesh]
-        phi = self.mesh_phase(mesh)
-        k = self.p[f"km_{mesh}"]
-        law = m.stiffness
-        for h in law.harmonics:
-            arg = h.order * phi + self.p[f"pk{h.order}_{mesh}"]
-            if h.trig == "window":  # smoothed single/double-contact wave, exact cycle mean removed
-                c, scale = window_constants(law.duty, law.edge_width)
-                w = (1 + sp.tanh((sp.cos(arg) - sp.Float(c, 17)) / sp.Float(scale, 17))) / 2
-                k += self.p[f"dk{h.order}_{mesh}"] * (w - sp.Float(law.window_mean, 17))
-            else:
-                k += self.p[f"dk{h.order}_{mesh}"] * (sp.sin if h.trig == "sin" else sp.cos)(arg)
-        return k
+        """k_j(t): the mesh's stiffness law, built by the law itself from the parameter symbols."""
+        law = self.train.meshes[mesh].stiffness
+        orders = [term.order for term in law.terms()]
+        return law.expression(self.param(mesh, "mean_stiffness"),
+                              [self.param(mesh, "stiffness_amplitude", n) for n in orders],
+                              [self.param(mesh, "stiffness_phase", n) for n in orders],
+                              self.mesh_phase(mesh), SYMPY_OPS)
 
     def transmission_error(self, mesh: str) -> sp.Expr:
-        m = self.train.meshes[mesh]
-        phi = self.mesh_phase(mesh)
-        return sum((self.p[f"e{h.order}_{mesh}"] * sp.sin(h.order * phi + self.p[f"pe{h.order}_{mesh}"])
-                    for h in m.transmission_error), sp.Integer(0))
+        te = self.train.meshes[mesh].transmission_error
+        orders = [h.order for h in te.harmonics]
+        return te.expression([self.param(mesh, "te_amplitude", n) for n in orders],
+                             [self.param(mesh, "te_phase", n) for n in orders], self.mesh_phase(mesh), SYMPY_OPS)
 
     def shaft_stiffness(self, shaft: str) -> tuple[sp.Expr, sp.Expr]:
-        """(lateral 3EI/L^3 in N/m, torsional GJ/L in N*m/rad), each times its multiplier."""
-        p = self.p
-        s = shaft
-        I = sp.pi * (p[f"d_{s}"] ** 4 - p[f"db_{s}"] ** 4) / 64
-        J = 2 * I
-        k_lat = p[f"slat_{s}"] * 3 * p[f"E_{s}"] * I / p[f"L_{s}"] ** 3
-        k_tor = p[f"stor_{s}"] * p[f"G_{s}"] * J / p[f"L_{s}"]
-        return k_lat, k_tor
+        """(lateral 3EI/L^3 in N/m, torsional GJ/L in N*m/rad), each times its multiplier (geardyn.core.elements.shaft)."""
+        return shaft_element.stiffness_from_parameters(self.p, shaft, pi=sp.pi)
 
     def _damp(self, tag: str, name: str, k_mean: sp.Expr, m_eff: sp.Expr) -> sp.Expr:
         """c = 2 zeta sqrt(k m_eff) for a ratio, else the stated coefficient; plus beta k_mean
@@ -171,15 +168,17 @@ class SymbolicTrain:
     def rotational_inertia(self, gear: str) -> sp.Expr:
         J = self.p[f"J_{gear}"]
         for b in self.train.boundary.values():
-            if b.gear == gear and b.rotation == "free":
-                J = J + self.p[f"Jadd_{b.role}"]
+            extra = b.added_inertia(self.p) if b.gear == gear else None
+            if extra is not None:
+                J = J + extra
         return J
 
     def applied_torque(self, gear: str) -> sp.Expr:
         tq = sp.Integer(0)
         for b in self.train.boundary.values():
-            if b.gear == gear and b.rotation == "free":
-                tq += self.u[f"T_{b.role}"]
+            torque = b.applied_torque(self.u) if b.gear == gear else None
+            if torque is not None:
+                tq += torque
         return tq
 
 
@@ -229,7 +228,12 @@ def element_stiffness_matrix(sys_: SymbolicTrain, eom: LinearEOM, symbols: dict 
                 if b[i] * b[j] != 0:
                     contrib.setdefault((i, j), []).append(el.name)
     back = {symbols[el.name]: el.stiffness_mean for el in sys_.elements}
-    Kmean = eom.K.subs({sys_.p[k]: 0 for k in sys_.p if k.startswith("dk")})
+    Kmean = mean_stiffness_matrix(sys_, eom)
     if not (K.subs(back) - Kmean).applyfunc(sp.simplify).is_zero_matrix:
         raise RuntimeError("element assembly of K does not reproduce the Newton K")
     return K, contrib, symbols
+
+
+def mean_stiffness_matrix(sys_: SymbolicTrain, eom: LinearEOM) -> sp.Matrix:
+    """K_mean: K with every mesh-stiffness variation amplitude set to 0 (each law's terms have zero cycle mean)."""
+    return eom.K.subs({sys_.p[n]: 0 for n in sys_.train.parameter_names(role="stiffness_amplitude")})

@@ -71,8 +71,8 @@ def mesh_material(train, mesh_name: str, notices: list):
     """The material of a mesh's gears: the geometry law's own ``material``; for any other law
     :func:`select_material`, with a notice saying so (the model states no gear material there)."""
     law = train.meshes[mesh_name].stiffness
-    if law.law == "geometry":
-        return train.materials[law.info["material"]]
+    if law.gear_material is not None:  # a law that names the gears' material (geometry, iso6336)
+        return train.materials[law.gear_material]
     mat = select_material(train)
     notices.append(f"assumption: mesh {mesh_name} has the '{law.law}' law, which names no gear material; "
                    f"its gears are taken to be '{mat.name}' (E, nu; density for the bore annulus)")
@@ -111,8 +111,8 @@ def compute_mesh_stiffness(train, bore_ratio: float | None = None, generated_roo
             override = None if bore_ratio is None else (bore_ratio * g1.root_radius, bore_ratio * g2.root_radius)
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                # a mesh with the geometry law: the law's own inputs (its harmonic count); others: 5 orders
-                nh = len(m.stiffness.harmonics) if m.stiffness.law == "geometry" else 5
+                # a law that takes its curve from the gear data: the law's own inputs (its harmonic count); others: 5 orders
+                nh = (len(m.stiffness.terms()) if m.stiffness.gear_material is not None else 0) or 5
                 r, bores = geometry_mesh_stiffness(g1, g2, material, bore_radii=override, n_harmonics=nh)
         except ModelError as exc:  # collect every mesh's problems, raise once
             problems += [Problem(f"meshes.{name}: {p.field}", p.value, p.message, p.fix) for p in exc.problems]

@@ -155,8 +155,15 @@ def _generated(name):
 
 
 def _check_accepted_train(base: str, train: GearTrain):
-    """An accepted model: every parameter finite; with the base's structure, its numbers through the generated model."""
-    names, values = train.parameter_vector()
+    """An accepted model: every parameter finite; with the base's structure, its numbers through the generated model.
+
+    Loading runs no numerics: a law whose numbers need them (tabulated FFT, geometry PE method) may
+    refuse them when they are first computed - with a ModelError that names the field, like the loader."""
+    try:
+        names, values = train.parameter_vector()
+    except ModelError as exc:
+        _assert_model_error_names_fields(exc)
+        return
     assert _finite(values), "a non-finite parameter was accepted"
     for m in train.meshes.values():
         assert math.isfinite(m.contact_ratio) and m.contact_ratio >= 1.0

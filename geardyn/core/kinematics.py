@@ -5,7 +5,7 @@ import math
 from fractions import Fraction
 
 from . import reproducible
-from .gear_geometry import involute, inverse_involute
+from .gear_geometry import inverse_involute, involute
 
 
 def contact_ratio(g1, g2) -> float:

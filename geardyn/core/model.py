@@ -10,8 +10,15 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 from . import reproducible
+from .elements import shaft as shaft_element
 from .kinematics import speed_ratios as _speed_ratios
-from .parameters import Parameter, model_inputs, model_parameters
+from .parameters import (
+    Parameter,
+    ParameterDescriptor,
+    model_inputs,
+    model_parameter_descriptors,
+    model_parameters,
+)
 
 MIN_TEETH = 5
 FORMAT_VERSION = 1
@@ -93,38 +100,14 @@ class Bearing:
 
 
 @dataclass(frozen=True)
-class MeshLaw:
-    """k(phi) over the mesh phase phi.  Harmonic laws: mean + sum a_n trig(n phi + phase_n).
-
-    rectangular: mean + (k_double - k_single) (window(phi + phase) - window_mean), with the
-    smoothed window of :func:`rectangular_window` (duty = contact ratio - 1).
-    """
-
-    law: str  # constant | sinusoid | fourier | rectangular | tabulated | geometry
-    mean: float  # N/m, the exact cycle mean
-    harmonics: tuple[Harmonic, ...]
-    duty: float = 0.0  # rectangular: double-contact fraction of the cycle
-    edge_width: float = 0.0  # rectangular: edge rise, fraction of a cycle
-    window_mean: float = 0.0  # rectangular: cycle mean of the window
-    info: dict = field(default_factory=dict, compare=False)
-
-    @property
-    def minimum_bound(self) -> float:
-        """A lower bound of k over the cycle."""
-        if self.law == "rectangular":
-            return self.mean - abs(self.harmonics[0].amplitude) * self.window_mean
-        return self.mean - sum(abs(h.amplitude) for h in self.harmonics)
-
-
-@dataclass(frozen=True)
 class Mesh:
     name: str
     pinion: str
     gear: str
     line_of_action: int  # +1 / -1
-    stiffness: MeshLaw
+    stiffness: object  # a mesh-stiffness law (geardyn.core.laws.stiffness.base.StiffnessLaw)
     damping: Damping
-    transmission_error: tuple[Harmonic, ...]  # sin convention, m
+    transmission_error: object  # a transmission-error law (geardyn.core.laws.transmission_error.base); iterates its harmonics
     contact_ratio: float
 
 
@@ -141,29 +124,28 @@ class Shaft:
     lateral_damping: Damping
     torsional_damping: Damping
 
+    # the formulas: geardyn.core.elements.shaft (one implementation, numeric and symbolic)
     @property
     def area_moment(self) -> float:  # m^4
-        return math.pi * (self.diameter**4 - self.bore**4) / 64.0
+        return shaft_element.area_moment(self.diameter, self.bore)
 
     @property
     def lateral_stiffness(self) -> float:  # N/m, 3EI/L^3 times multiplier
-        return self.lateral_stiffness_multiplier * 3.0 * self.material.youngs_modulus * self.area_moment / self.length**3
+        return shaft_element.lateral_stiffness(self.material.youngs_modulus, self.diameter, self.bore, self.length,
+                                               self.lateral_stiffness_multiplier)
 
     @property
     def torsional_stiffness(self) -> float:  # N*m/rad, GJ/L times multiplier
-        return self.torsional_stiffness_multiplier * self.material.shear_modulus * 2.0 * self.area_moment / self.length
+        return shaft_element.torsional_stiffness(self.material.shear_modulus, self.diameter, self.bore, self.length,
+                                                 self.torsional_stiffness_multiplier)
 
     @property
     def mass(self) -> float:  # kg
-        return self.material.density * math.pi * (self.diameter**2 - self.bore**2) / 4.0 * self.length
+        return shaft_element.mass(self.material.density, self.diameter, self.bore, self.length)
 
-
-@dataclass(frozen=True)
-class Boundary:
-    role: str  # motor | load
-    gear: str
-    rotation: str  # prescribed | free
-    inertia: float  # kg*m^2 added rigidly to the gear when free (0 when prescribed)
+    def parameter_entries(self) -> list:
+        """This shaft's parameters (descriptor, value) in vector order."""
+        return shaft_element.parameter_entries(self)
 
 
 @dataclass(frozen=True)
@@ -193,7 +175,7 @@ class GearTrain:
     bearings: dict[str, Bearing]
     meshes: dict[str, Mesh]
     shafts: dict[str, Shaft]
-    boundary: dict[str, Boundary]
+    boundary: dict  # role -> a boundary kind (geardyn.core.boundaries.base.Boundary)
     coordinate_order: tuple[str, ...]
     proportional_damping: ProportionalDamping | None
     input_hash: str
@@ -242,6 +224,24 @@ class GearTrain:
 
     def parameters(self) -> list[Parameter]:
         return model_parameters(self)
+
+    def parameter_descriptors(self) -> list[ParameterDescriptor]:
+        """The parameters without their values (no numerics), in vector order."""
+        return model_parameter_descriptors(self)
+
+    def parameter_names(self, role: str | None = None, owner: str | None = None, owner_kind: str | None = None) -> list[str]:
+        """Names of the parameters with the given descriptor fields (None: any), in vector order."""
+        return [d.name for d in self.parameter_descriptors()
+                if (role is None or d.role == role) and (owner is None or d.owner == owner)
+                and (owner_kind is None or d.owner_kind == owner_kind)]
+
+    def parameter_name(self, owner: str, role: str, order: int | None = None) -> str:
+        """The name of ``owner``'s parameter of ``role`` (and harmonic ``order``); ValueError if there is none."""
+        for d in self.parameter_descriptors():
+            if d.owner == owner and d.role == role and d.order == order:
+                return d.name
+        raise ValueError(f"model '{self.name}' has no parameter of role {role!r}"
+                         + (f" order {order}" if order is not None else "") + f" for {owner!r}")
 
     def parameter_vector(self) -> tuple[list[str], list[float]]:
         ps = self.parameters()

@@ -8,8 +8,8 @@ derivation run for hours:
 
 * the shaft stiffnesses ``3EI/L^3`` (N/m) and ``GJ/L`` (N*m/rad) computed from the
   geometry lie in the plausible stiffness ranges;
-* the cycle-mean mesh stiffness of every law (a tabulated law is written as plain
-  numbers with one unit) lies in the plausible stiffness range;
+* (the cycle-mean mesh stiffness of every law lies in the plausible range: the law checks it
+  when its numbers are computed, geardyn.core.laws.stiffness.base);
 * at most ``MAX_GEARS`` gears, and at most ``MAX_HARMONICS`` harmonics of order at
   most ``MAX_HARMONIC_ORDER`` in every mesh-stiffness law and transmission error.
 
@@ -46,13 +46,8 @@ def derived_problems(train) -> list[Problem]:
                                    f"check diameter, bore, length, the material and the multiplier "
                                    f"(accepted: {plausible_range_text(kind)})"))
     for m in train.meshes.values():
-        law = m.stiffness
-        why = range_problem("stiffness", law.mean)
-        if why is not None:
-            out.append(Problem(f"meshes.{m.name}.stiffness", f"mean {law.mean:.4g} N/m ({law.law} law)",
-                               f"the mean mesh stiffness is {why}",
-                               f"check the values and their unit (accepted: {plausible_range_text('stiffness')})"))
-        for label, harms in (("stiffness", law.harmonics), ("transmission_error", m.transmission_error)):
+        law = m.stiffness  # its mean's range: checked by the law with its numbers (laws.stiffness.base)
+        for label, harms in (("stiffness", law.terms()), ("transmission_error", m.transmission_error.harmonics)):
             fld = f"meshes.{m.name}.{label}"
             if len(harms) > MAX_HARMONICS:
                 out.append(Problem(fld, f"{len(harms)} harmonics", f"more than {MAX_HARMONICS} harmonics",

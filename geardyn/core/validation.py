@@ -4,15 +4,27 @@ from __future__ import annotations
 import math
 
 from . import reproducible
+from .boundaries.base import BOUNDARY_KINDS, BOUNDARY_TABLE_KEYS
+from .boundaries.base import all_keys as all_boundary_keys
 from .checks import Checker, _one_of, _path
 from .damping import rayleigh_coefficients
 from .kinematics import contact_ratio, speed_ratios
-from .mesh_laws import MeshLawParser
-from .model import (FORMAT_VERSION, MIN_TEETH, Bearing, Boundary, Gear, GearTrain, Material, Mesh, ProportionalDamping,
-                    Shaft)
+from .laws.stiffness.base import STIFFNESS_LAWS, MeshPair
+from .laws.transmission_error.base import DEFAULT_LAW as TE_DEFAULT
+from .laws.transmission_error.base import TE_LAWS
+from .model import (
+    FORMAT_VERSION,
+    MIN_TEETH,
+    Bearing,
+    Gear,
+    GearTrain,
+    Material,
+    Mesh,
+    ProportionalDamping,
+    Shaft,
+)
 from .names import clashes, name_error, name_problem
 from .reproducible import canonical_hash
-
 
 _GEAR_KEYS = {
     "teeth", "module", "face_width", "pressure_angle", "addendum_coefficient",
@@ -27,7 +39,6 @@ _SHAFT_KEYS = {
     "lateral_damping", "torsional_damping",
 }
 _MATERIAL_KEYS = {"youngs_modulus", "poisson_ratio", "density"}
-_BOUNDARY_KEYS = {"gear", "rotation", "inertia"}
 _TOP_KEYS = {"model", "materials", "gears", "bearings", "meshes", "shafts", "boundary", "damping"}
 _MODEL_KEYS = {"name", "title", "format", "coordinate_order"}
 
@@ -39,7 +50,7 @@ def derived_identifier_clashes(train: GearTrain) -> list[tuple[str, list[str]]]:
     for c in train.coordinates():
         src = f"gears.{c.gear}"
         sym += [(c.name, src), (f"{c.name}_d", f"{src} (rate of {c.name})"), (f"{c.name}_dd", f"{src} (acceleration of {c.name})")]
-    for pp in [*train.parameters(), *train.inputs()]:
+    for pp in [*train.parameter_descriptors(), *train.inputs()]:
         sym.append((pp.name, f"parameter {pp.name} ({pp.description})"))
     out = [c for c in clashes(sym) if c[0] not in ("t", "w_in") or len(c[1]) > 1]
     els = [(b, f"bearings.{b}") for b in train.bearings] + [(m, f"meshes.{m}") for m in train.meshes]
@@ -52,7 +63,7 @@ def derived_identifier_clashes(train: GearTrain) -> list[tuple[str, list[str]]]:
     return out
 
 
-class Validator(Checker, MeshLawParser):
+class Validator(Checker):
     """Builds a :class:`GearTrain` from a parsed model file, collecting every problem."""
 
     # -- the model -----------------------------------------------------
@@ -148,15 +159,11 @@ class Validator(Checker, MeshLawParser):
                 self.add(f"{w}.line_of_action", s, "must be +1 or -1 (sense of the line of action relative to +Y)", "write line_of_action = 1 or -1")
                 s = None
             law_raw = mt_.get("stiffness")
-            te = None
-            if "transmission_error" in mt_:
-                tt = mt_["transmission_error"]
-                if self.keys(tt, {"harmonics"}, {"harmonics"}, f"{w}.transmission_error"):
-                    te = self.harmonics(tt.get("harmonics", []), f"{w}.transmission_error.harmonics", "sin", kind="small_length")
+            te = self._te_law(mt_["transmission_error"], f"{w}.transmission_error") if "transmission_error" in mt_ else None
             dmp = self.damping(mt_, w, "damping_ratio", "damping")
             law = None
             if not (pin in gears and gr in gears) and "stiffness" in mt_:
-                self._mesh_law(law_raw, f"{w}.stiffness", None, None, None, materials)  # syntax problems only
+                self._mesh_law(law_raw, f"{w}.stiffness", None)  # syntax problems only
             if pin in gears and gr in gears and None not in (s, te, dmp) and "stiffness" in mt_:
                 gp, gg = gears[pin], gears[gr]
                 ok = True
@@ -175,8 +182,7 @@ class Validator(Checker, MeshLawParser):
                                  "transverse contact ratio below 1: the teeth lose contact every mesh cycle",
                                  "increase the addendum coefficients or the tooth counts")
                         ok = False
-                law = self._mesh_law(law_raw, f"{w}.stiffness", gp if ok else None, gg if ok else None,
-                                     eps if ok else None, materials)
+                law = self._mesh_law(law_raw, f"{w}.stiffness", MeshPair(gp, gg, eps, materials) if ok else None)
                 if named and ok and law is not None:
                     meshes[mname] = Mesh(mname, pin, gr, int(s), law, dmp, te, eps)
 
@@ -216,49 +222,8 @@ class Validator(Checker, MeshLawParser):
             if named and gs is not None and all(g in gears for g in gs) and None not in (mat, dia, bore, L, sl, stor, dl, dt):
                 shafts[sname] = Shaft(sname, (gs[0], gs[1]), materials[mat], dia, bore, L, sl, stor, dl, dt)
 
-        boundary = {}
-        bt = d.get("boundary") or {}
-        for role in sorted(set(bt) - {"motor", "load"}, key=str):
-            self.add(_path("boundary", role), bt[role], "unknown boundary", "use [boundary.motor] and [boundary.load]")
-        if "motor" not in bt:
-            self.add("boundary.motor", "(missing)", "the motor boundary defines the input speed", "add [boundary.motor] with gear and rotation")
-        for role in ("motor", "load"):
-            if role not in bt:
-                continue
-            b = bt[role]
-            w = f"boundary.{role}"
-            if not self.keys(b, _BOUNDARY_KEYS, {"gear", "rotation"}, w):
-                continue
-            gref, rot = self.ref(b.get("gear"), f"{w}.gear"), self.ref(b.get("rotation"), f"{w}.rotation")
-            if gref is None:
-                continue
-            if gref not in (d.get("gears") or {}):
-                self.add(f"{w}.gear", gref, "no such gear", _one_of(d.get("gears"), "gear"))
-                continue
-            if rot not in ("free", "prescribed"):
-                self.add(f"{w}.rotation", rot, "must be \"free\" or \"prescribed\"", "write rotation = \"prescribed\" or \"free\"")
-                continue
-            J = 0.0
-            if rot == "free":
-                if "inertia" not in b:
-                    self.add(f"{w}.inertia", "(missing)", f"a free {role} rotation needs the {role} inertia",
-                             f"add inertia = \"... kg*m^2\" (rigidly added to {gref}; write \"0 kg*m^2\" for none)")
-                    continue
-                J = self.qty(b, "inertia", "inertia", w, allow_zero=True)
-                if J is None:
-                    continue
-            elif "inertia" in b:
-                self.add(f"{w}.inertia", b["inertia"], "a prescribed rotation takes no inertia (its motion is imposed)", "remove inertia or set rotation = \"free\"")
-                continue
-            if gref in gears and gears[gref].rotation != rot:
-                self.add(f"{w}.rotation", rot,
-                         f"gear {gref} declares rotation = \"{gears[gref].rotation}\": the rotation would be both prescribed and free",
-                         f"make gears.{gref}.rotation and {w}.rotation agree")
-                continue
-            boundary[role] = Boundary(role, gref, rot, J)
-        if "motor" in boundary and "load" in boundary and boundary["motor"].gear == boundary["load"].gear:
-            self.add("boundary.load.gear", boundary["load"].gear, "motor and load act on the same gear", "put the load on the output gear")
-        held = {b.gear for b in boundary.values() if b.rotation == "prescribed"}
+        boundary = self._boundaries(d, gears)
+        held = {b.gear for b in boundary.values() if b.prescribes_rotation}
         for g in gears.values():
             if g.rotation == "prescribed" and g.name not in held:
                 self.add(f"gears.{g.name}.rotation", "prescribed",
@@ -364,3 +329,80 @@ class Validator(Checker, MeshLawParser):
                          f"radius {rf * 1e3:.4g} mm", f"give a bore diameter below {2e3 * rf:.4g} mm")
                 return None, False
         return d, True
+
+    # -- boundaries, laws: the kinds' own classes parse their tables ------------------
+    def _boundaries(self, d: dict, gears: dict) -> dict:
+        boundary = {}
+        bt = d.get("boundary") or {}
+        for role in sorted(set(bt) - {"motor", "load"}, key=str):
+            self.add(_path("boundary", role), bt[role], "unknown boundary", "use [boundary.motor] and [boundary.load]")
+        if "motor" not in bt:
+            self.add("boundary.motor", "(missing)", "the motor boundary defines the input speed", "add [boundary.motor] with gear and rotation")
+        kinds = BOUNDARY_KINDS.names()
+        for role in ("motor", "load"):
+            if role not in bt:
+                continue
+            b = bt[role]
+            w = f"boundary.{role}"
+            if not self.keys(b, all_boundary_keys(), BOUNDARY_TABLE_KEYS, w):
+                continue
+            gref, rot = self.ref(b.get("gear"), f"{w}.gear"), self.ref(b.get("rotation"), f"{w}.rotation")
+            if gref is None:
+                continue
+            if gref not in (d.get("gears") or {}):
+                self.add(f"{w}.gear", gref, "no such gear", _one_of(d.get("gears"), "gear"))
+                continue
+            kind = BOUNDARY_KINDS.get(rot)
+            if kind is None:
+                self.add(f"{w}.rotation", rot, "must be " + " or ".join(f'"{k}"' for k in kinds),
+                         "write rotation = " + " or ".join(f'"{k}"' for k in kinds))
+                continue
+            stray = sorted(k for k in set(b) - BOUNDARY_TABLE_KEYS - kind.keys if isinstance(k, str))
+            for k in stray:
+                self.add(f"{w}.{k}", b[k], f"does not apply to rotation = \"{rot}\"", f"remove {k} or choose another rotation")
+            if stray:
+                continue
+            out = kind.parse(self, b, w, role, gref)
+            if out is None:
+                continue
+            if gref in gears and gears[gref].rotation != kind.gear_rotation:
+                self.add(f"{w}.rotation", rot,
+                         f"gear {gref} declares rotation = \"{gears[gref].rotation}\": the rotation would be both prescribed and free",
+                         f"make gears.{gref}.rotation and {w}.rotation agree")
+                continue
+            boundary[role] = out
+        if "motor" in boundary and "load" in boundary and boundary["motor"].gear == boundary["load"].gear:
+            self.add("boundary.load.gear", boundary["load"].gear, "motor and load act on the same gear", "put the load on the output gear")
+        return boundary
+
+    def _mesh_law(self, st, w, pair: MeshPair | None):
+        """Parse a stiffness law.  ``pair`` is None when the gear pair itself is invalid: then only
+        the law's own syntax is checked.  No numerics: the law computes its numbers when asked."""
+        names = STIFFNESS_LAWS.names()
+        if not isinstance(st, dict) or "law" not in st:
+            self.add(f"{w}.law", "(missing)", "the stiffness law is missing", f"set law = one of {', '.join(names)}")
+            return None
+        cls = STIFFNESS_LAWS.get(st["law"])
+        if cls is None:
+            self.add(f"{w}.law", st["law"], "unknown stiffness law", f"use one of: {', '.join(names)}")
+            return None
+        if not self.keys(st, set(cls.keys), set(cls.keys), w):
+            return None
+        out = cls.parse(self, st, w, pair, self.source)
+        if out is None:
+            return None
+        problems = out.load_problems()
+        self.problems += problems
+        return None if problems else out
+
+    def _te_law(self, tt, w):
+        if not isinstance(tt, dict):
+            self.keys(tt, {"harmonics"}, {"harmonics"}, w)  # reports "must be a table"
+            return None
+        cls = TE_LAWS.get(tt.get("law", TE_DEFAULT))
+        if cls is None:
+            self.add(f"{w}.law", tt.get("law"), "unknown transmission-error law", f"use one of: {', '.join(TE_LAWS.names())}")
+            return None
+        if not self.keys(tt, set(cls.keys), set(cls.required), w):
+            return None
+        return cls.parse(self, tt, w)

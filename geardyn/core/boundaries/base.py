@@ -1,0 +1,75 @@
+"""The interface of a boundary kind and its registry.
+
+``[boundary.motor]`` and ``[boundary.load]`` (the roles) each name a gear and a kind with
+``rotation = "..."``.  A kind's class states:
+
+* ``name`` (the ``rotation`` value), ``keys`` (its keys besides ``gear`` and ``rotation``),
+  ``rank`` (its place when messages list the kinds);
+* ``gear_rotation``: what the gear's own ``rotation`` must be ("free": its angle is a coordinate;
+  "prescribed": its angle is an input);
+* ``prescribes_rotation``: True when the kind imposes the gear's rotation (then the train has no
+  rigid-body rotation, and the gear's angle ``u_<gear>`` is the input that loads it);
+* :meth:`Boundary.parse` - check the table and return the boundary or None after recording problems;
+* :meth:`Boundary.parameters` / :meth:`Boundary.inputs` - the parameters and named inputs it adds
+  (descriptors with values, :class:`~geardyn.core.parameters.Parameter`);
+* :meth:`Boundary.added_inertia` / :meth:`Boundary.applied_torque` - its contribution to the
+  gear's rotational inertia and to the torque on it, from the parameter and input symbols
+  (``p``, ``u``: name -> symbol); None for none.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+from ..registry import Registry
+
+BOUNDARY_KINDS = Registry("boundary kind", "geardyn.core.boundaries")
+BOUNDARY_TABLE_KEYS = frozenset({"gear", "rotation"})
+
+
+def all_keys() -> frozenset[str]:
+    """Every key some boundary kind accepts (the others are unknown keys)."""
+    out = set(BOUNDARY_TABLE_KEYS)
+    for cls in BOUNDARY_KINDS.kinds().values():
+        out |= cls.keys
+    return frozenset(out)
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """Base class of the boundary kinds (module docstring: the interface)."""
+
+    role: str  # motor | load
+    gear: str
+
+    name: ClassVar[str] = ""
+    keys: ClassVar[frozenset[str]] = frozenset()
+    rank: ClassVar[int] = 100
+    gear_rotation: ClassVar[str] = "free"
+    prescribes_rotation: ClassVar[bool] = False
+
+    @classmethod
+    def parse(cls, v, table: dict, where: str, role: str, gear: str) -> Boundary | None:
+        raise NotImplementedError
+
+    @property
+    def rotation(self) -> str:
+        """The kind's name (the ``rotation`` value of the model file)."""
+        return self.name
+
+    @property
+    def inertia(self) -> float:
+        """Inertia (kg*m^2) the boundary adds rigidly to its gear."""
+        return 0.0
+
+    def parameters(self) -> list:
+        return []
+
+    def inputs(self) -> list:
+        return []
+
+    def added_inertia(self, p):
+        return None
+
+    def applied_torque(self, u):
+        return None

@@ -1,0 +1,28 @@
+"""``law = "constant"``: k = mean, no variation over the mesh cycle."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .base import STIFFNESS_LAWS, LawNumbers, StiffnessLaw
+
+
+@STIFFNESS_LAWS.register
+@dataclass(frozen=True)
+class Constant(StiffnessLaw):
+    value: float = 0.0  # N/m
+
+    name = "constant"
+    keys = frozenset({"law", "mean"})
+    rank = 0
+    numbers_at_load = True
+
+    @classmethod
+    def parse(cls, v, table, where, pair, source):
+        mean = v.qty(table, "mean", "stiffness", where)
+        return None if mean is None else cls(where, source, mean)
+
+    def terms(self):
+        return ()
+
+    def compute(self):
+        return LawNumbers(self.value, (), {})

@@ -1,0 +1,169 @@
+"""The model core's kinds (issue 11): registries, loading without numerics, parameter descriptors.
+
+* every mesh-stiffness law, transmission-error law and boundary kind is one class in one file of
+  its package, found by the registry, and no code outside the kinds compares a kind's name;
+* loading a model file runs no numerics: a law's FFT / potential-energy method runs when its
+  numbers are first asked for, and a problem found then names the law's field;
+* every parameter carries a descriptor (owner, role, order) from which its name follows, so no
+  module needs to decode a name's prefix.
+"""
+from __future__ import annotations
+
+import ast
+import copy
+import inspect
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geardyn.core.boundaries.base import BOUNDARY_KINDS
+from geardyn.core.errors import ModelError
+from geardyn.core.laws.stiffness.base import STIFFNESS_LAWS
+from geardyn.core.laws.transmission_error.base import TE_LAWS
+from geardyn.core.loading import (
+    builtin_model_names,
+    builtin_model_path,
+    load_model,
+    model_from_dict,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+REGISTRIES = [STIFFNESS_LAWS, TE_LAWS, BOUNDARY_KINDS]
+
+
+@pytest.mark.parametrize("reg", REGISTRIES, ids=lambda r: r.what)
+def test_each_kind_is_one_class_in_its_own_file(reg):
+    kinds = reg.kinds()
+    assert kinds, "the registry found no kinds"
+    files = {Path(inspect.getfile(cls)).name for cls in kinds.values()}
+    assert len(files) == len(kinds), "two kinds share a file"
+    for name, cls in kinds.items():
+        assert cls.name == name and cls.__doc__ is not None
+        assert inspect.getmodule(cls).__doc__, f"{name}: its module documents the kind"
+
+
+def test_the_registries_hold_the_kinds_the_model_files_use():
+    assert set(STIFFNESS_LAWS.names()) >= {"constant", "sinusoid", "fourier", "rectangular", "tabulated", "geometry"}
+    assert set(BOUNDARY_KINDS.names()) >= {"free", "prescribed"}
+    assert "harmonics" in TE_LAWS.names()
+
+
+def _kind_names() -> set[str]:
+    return set(STIFFNESS_LAWS.names()) | set(TE_LAWS.names()) | {"window"}
+
+
+def _compares_with(tree, names) -> list[int]:
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Compare):
+            for side in [node.left, *node.comparators]:
+                consts = [side] if isinstance(side, ast.Constant) else list(getattr(side, "elts", []))
+                if any(isinstance(c, ast.Constant) and c.value in names for c in consts):
+                    out.append(node.lineno)
+    return out
+
+
+def test_no_code_outside_the_kinds_branches_on_a_law_name():
+    """A law's name appears in comparisons only inside its own class (adding a law touches one file)."""
+    names = _kind_names()
+    folders = [ROOT / "geardyn", ROOT / "derive", ROOT / "runtime"]
+    kind_dirs = [ROOT / "geardyn" / "core" / "laws", ROOT / "geardyn" / "core" / "boundaries"]
+    bad = []
+    for folder in folders:
+        for f in sorted(folder.rglob("*.py")):
+            if any(d in f.parents for d in kind_dirs) or f.name.startswith(("design", "cli_design")):
+                continue  # design problems say "geometry" for their own variable kind (design's registry)
+            for line in _compares_with(ast.parse(f.read_text(encoding="utf-8")), names):
+                bad.append(f"{f.relative_to(ROOT)}:{line}")
+    assert bad == []
+
+
+def _data(name="two_stage_geometry"):
+    return tomllib.loads(builtin_model_path(name).read_text(encoding="utf-8"))
+
+
+def test_loading_runs_no_numerics(monkeypatch):
+    """Loading the geometry model (PE method + FFT) and a tabulated law never calls them; the first
+    use of the numbers does, once."""
+    import geardyn.core.laws.stiffness.geometry as geometry
+    import geardyn.core.laws.stiffness.tabulated as tabulated
+
+    calls = []
+    real_pe, real_fit = geometry.geometry_mesh_stiffness, geometry.fourier_fit
+    monkeypatch.setattr(geometry, "geometry_mesh_stiffness", lambda *a, **k: calls.append("pe") or real_pe(*a, **k))
+    for mod in (geometry, tabulated):
+        monkeypatch.setattr(mod, "fourier_fit", lambda *a, **k: calls.append("fft") or real_fit(*a, **k))
+    d = _data()
+    d["meshes"]["S2"]["stiffness"] = {"law": "tabulated", "unit": "N/m", "harmonics": 2, "phase": "0 deg",
+                                      "values": [2.4e8, 2.5e8, 1.6e8, 1.5e8, 2.3e8, 2.45e8, 1.55e8, 1.6e8]}
+    train = model_from_dict(d, "test")
+    assert calls == []
+    names = [p.name for p in train.parameter_descriptors()]  # names need no numbers
+    assert "dk8_S1" in names and "pk2_S2" in names and calls == []
+    km = train.meshes["S1"].stiffness.mean
+    assert calls == ["pe", "fft"] and km > 0
+    train.parameters()
+    train.parameters()
+    assert calls == ["pe", "fft", "fft"], "each law computes its numbers once"
+    # the tabulated law's mean is the samples' mean (the FFT's order 0), rounded to 9 digits
+    assert train.meshes["S2"].stiffness.mean == pytest.approx(np.mean(d["meshes"]["S2"]["stiffness"]["values"]), rel=1e-9)
+
+
+def test_a_problem_found_with_the_numbers_names_the_law_field():
+    """A tabulated curve whose kept Fourier orders exceed its mean loads (no FFT on load) and is refused
+    when its numbers are computed, naming the field - never a negative stiffness in the equations."""
+    d = _data("two_stage")
+    # a narrow spike: |c_1| + |c_2| + |c_3| of the kept orders exceeds the mean
+    d["meshes"]["S1"]["stiffness"] = {"law": "tabulated", "unit": "N/m", "harmonics": 3, "phase": "0 deg",
+                                      "values": [1e9] + [1e6] * 7}
+    train = model_from_dict(d, "spike.toml")
+    with pytest.raises(ModelError) as e:
+        train.parameter_vector()
+    assert e.value.problems[0].field == "meshes.S1.stiffness" and "negative" in e.value.problems[0].message
+    assert e.value.source == "spike.toml"
+
+
+@pytest.mark.parametrize("name", builtin_model_names())
+def test_parameter_descriptors_determine_the_names(name):
+    """Every parameter has an owner, an owner kind and a role; (owner, role, order) identifies it; the
+    lookup returns its name; descriptors equal the valued parameters without their values."""
+    train = load_model(name)
+    desc = train.parameter_descriptors()
+    params = train.parameters()
+    assert [d.name for d in desc] == [p.name for p in params]
+    assert [d for d in desc] == [p.descriptor for p in params]
+    keys = [(d.owner, d.role, d.order) for d in desc]
+    assert len(set(keys)) == len(keys)
+    for d in desc:
+        assert d.owner and d.owner_kind and d.role
+        assert train.parameter_name(d.owner, d.role, d.order) == d.name
+    for m in train.meshes:
+        orders = [t.order for t in train.meshes[m].stiffness.terms()]
+        assert train.parameter_names(role="stiffness_amplitude", owner=m) == [f"dk{n}_{m}" for n in orders]
+    for s in train.shafts:
+        assert train.parameter_name(s, "lateral_multiplier") == f"slat_{s}"
+    with pytest.raises(ValueError):
+        train.parameter_name("no_such_element", "mass")
+
+
+def test_boundary_kinds_decide_parameters_and_inputs():
+    """A free motor adds its inertia parameter and torque input; a prescribed one adds neither (its gear's
+    rotation inputs u, ud, udd instead); the kind, not its name, says whether it prescribes the rotation."""
+    free, held = load_model("two_stage_free"), load_model("two_stage")
+    assert free.boundary["motor"].prescribes_rotation is False and held.boundary["motor"].prescribes_rotation is True
+    assert "Jadd_motor" in free.parameter_names(owner_kind="boundary")
+    assert held.parameter_names(owner_kind="boundary") == []
+    assert [p.name for p in free.inputs()] == ["T_motor", "T_load"]
+    assert [p.name for p in held.inputs()][:3] == ["u_P1", "ud_P1", "udd_P1"]
+
+
+def test_unknown_boundary_kind_lists_the_registered_ones():
+    d = copy.deepcopy(_data("two_stage"))
+    d["boundary"]["motor"]["rotation"] = "spinning"
+    with pytest.raises(ModelError) as e:
+        model_from_dict(d)
+    pr = next(p for p in e.value.problems if p.field == "boundary.motor.rotation")
+    for k in BOUNDARY_KINDS.names():
+        assert f'"{k}"' in pr.message
