@@ -158,6 +158,13 @@ def _derive_source(name="system.py"):
     return (resources.files("geardyn.derive") / name).read_text(encoding="utf-8")
 
 
+def _shaft_source():
+    """The shaft element's formulas: a derivation input (geardyn.core is hashed like derive/)."""
+    from importlib import resources
+
+    return (resources.files("geardyn.core") / "elements" / "shaft.py").read_text(encoding="utf-8")
+
+
 def _replace(text, old, new):
     assert old in text, old
     return text.replace(old, new, 1)
@@ -166,15 +173,15 @@ def _replace(text, old, new):
 def test_comments_docstrings_and_layout_do_not_change_the_code_hash():
     from geardyn.runtime.reproducible import source_hash
 
-    src = _derive_source()
-    line = '        k_lat = p[f"slat_{s}"] * 3 * p[f"E_{s}"] * I / p[f"L_{s}"] ** 3\n'
+    src = _shaft_source()
+    line = "    return multiplier * 3 * E * area_moment(d, db, pi) / L**3\n"
     variants = [
         src + "\n# a comment at the end\n",
-        _replace(src, line, "        # lateral stiffness, Euler-Bernoulli cantilever\n" + line),
-        _replace(src, line, '        k_lat = (p[f"slat_{s}"] * 3\n'
-                            '                 * p[f"E_{s}"] * I\n                 / p[f"L_{s}"]**3)  # reflowed\n'),
-        _replace(src, '"""(lateral 3EI/L^3 in N/m, torsional GJ/L in N*m/rad), each times its multiplier."""',
-                 '"""Shaft stiffnesses.\n\n        A reworded docstring.\n        """'),
+        _replace(src, line, "    # lateral stiffness, Euler-Bernoulli cantilever\n" + line),
+        _replace(src, line, "    return (multiplier * 3\n"
+                            "            * E * area_moment(d, db, pi)\n            / L ** 3)  # reflowed\n"),
+        _replace(src, '"""Lateral stiffness (N/m): multiplier 3 E I / L^3."""',
+                 '"""Shaft stiffness.\n\n    A reworded docstring.\n    """'),
         src.replace("\n\n\n", "\n\n\n\n"),  # blank lines
     ]
     for v in variants:
@@ -184,12 +191,13 @@ def test_comments_docstrings_and_layout_do_not_change_the_code_hash():
 def test_an_equation_relevant_edit_changes_the_code_hash():
     from geardyn.runtime.reproducible import source_hash
 
-    src = _derive_source()
-    line = 'k_lat = p[f"slat_{s}"] * 3 * p[f"E_{s}"] * I / p[f"L_{s}"] ** 3'
-    for new in (line.replace("* 3 *", "* 4 *"), line.replace("** 3", "** 2"), line.replace('"E_{s}"', '"G_{s}"')):
+    src = _shaft_source()
+    line = "multiplier * 3 * E * area_moment(d, db, pi) / L**3"
+    for new in (line.replace("* 3 *", "* 4 *"), line.replace("**3", "**2"), line.replace("E *", "G *")):
         assert source_hash(_replace(src, line, new)) != source_hash(src)
     # a string that becomes emitted text counts too
-    assert source_hash(_replace(src, '"N/m"', '"N/mm"')) != source_hash(src)
+    sys_src = _derive_source()
+    assert source_hash(_replace(sys_src, '"N/m"', '"N/mm"')) != source_hash(sys_src)
 
 
 @pytest.mark.slow
