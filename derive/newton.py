@@ -50,12 +50,14 @@ def free_body_loads(sys_: SymbolicTrain) -> dict[tuple[str, str], list[tuple[str
             a, b = el.gears
             put(kind, a, el.name, -F)
             put(kind, b, el.name, F)
-        else:  # pragma: no cover - new element kinds must be given a free-body diagram
-            raise NotImplementedError(el.kind)
+        else:  # any other element kind (a boundary's coupling): virtual work, -d(delta)/dq_i F on coordinate i
+            for qi, c in zip(sys_.q, sys_.coords):
+                g = sp.diff(el.deflection, qi)
+                if g != 0:
+                    put(c.kind, c.gear, el.name, -g * F)
     for b in tr.boundary.values():
-        torque = b.applied_torque(sys_.u)
-        if torque is not None:
-            put("theta", b.gear, f"{b.role} torque", torque)
+        for body, torque in b.torques(sys_.u):
+            put("theta", body, f"{b.role} torque", torque)
     for i, c in enumerate(sys_.coords):  # mass-proportional damping: -alpha m v on every body DOF
         a = sys_.mass_damping(i)
         if a != 0:

@@ -163,22 +163,34 @@ class SymbolicTrain:
             els.append(Element(f"{sh.name}_lateral", "shaft_lateral", self.y(a) - self.y(b), k_lat, k_lat, c_lat, "m", "N/m", (a, b)))
             els.append(Element(f"{sh.name}_torsion", "shaft_torsion", self.theta(a) - self.theta(b), k_tor, k_tor, c_tor,
                                "rad", "N*m/rad", (a, b)))
+        for bd in tr.boundary.values():  # elements a boundary kind brings (a coupling to its own body)
+            for e in bd.elements(self.theta, p):
+                c = e.damping + (p["beta_prop"] * e.stiffness if "beta_prop" in p else 0)
+                els.append(Element(e.name, e.kind, e.deflection, e.stiffness, e.stiffness, c, e.unit, e.stiffness_unit,
+                                   e.bodies))
         return els
 
-    def rotational_inertia(self, gear: str) -> sp.Expr:
-        J = self.p[f"J_{gear}"]
+    def rotational_inertia(self, body: str) -> sp.Expr:
+        """Rotational inertia of a gear (plus what a boundary adds rigidly) or of a boundary's own body."""
+        if body not in self.train.gears:
+            for b in self.train.boundary.values():
+                J = b.body_inertia(body, self.p)
+                if J is not None:
+                    return J
+            raise KeyError(f"no body {body!r}")
+        J = self.p[f"J_{body}"]
         for b in self.train.boundary.values():
-            extra = b.added_inertia(self.p) if b.gear == gear else None
+            extra = b.added_inertia(self.p) if b.gear == body else None
             if extra is not None:
                 J = J + extra
         return J
 
-    def applied_torque(self, gear: str) -> sp.Expr:
+    def applied_torque(self, body: str) -> sp.Expr:
         tq = sp.Integer(0)
         for b in self.train.boundary.values():
-            torque = b.applied_torque(self.u) if b.gear == gear else None
-            if torque is not None:
-                tq += torque
+            for on, torque in b.torques(self.u):
+                if on == body:
+                    tq += torque
         return tq
 
 

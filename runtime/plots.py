@@ -19,7 +19,7 @@ def display_shape(result, model, mode: int) -> tuple[np.ndarray, list[str]]:
     labels = []
     for i, (c, u) in enumerate(zip(result.coordinates, result.coordinate_units, strict=True)):
         if u == "rad":
-            g = c.split("_", 1)[1]
+            g = model.train.body_gear(c.split("_", 1)[1])  # a motor rotor: the base radius of the gear it drives
             phi[i] *= model.p_nominal[model.index(f"rb_{g}")]
             labels.append(f"{c}·r_b")
         else:

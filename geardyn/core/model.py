@@ -189,7 +189,18 @@ class GearTrain:
             avail[f"y_{g.name}"] = Coordinate(f"y_{g.name}", "y", g.name, "m")
             if g.rotation == "free":
                 avail[f"theta_{g.name}"] = Coordinate(f"theta_{g.name}", "theta", g.name, "rad")
+        for b in self.boundary.values():  # a body of a boundary kind (a motor rotor, say)
+            avail.update({c.name: c for c in b.coordinates()})
         return [avail[n] for n in self.coordinate_order]
+
+    def body_gear(self, body: str) -> str:
+        """The gear a body turns with: the gear itself, or the gear a boundary's own body (a motor rotor) drives."""
+        if body in self.gears:
+            return body
+        for b in self.boundary.values():
+            if any(c.gear == body for c in b.coordinates()):
+                return b.gear
+        raise KeyError(f"model '{self.name}' has no body {body!r}")
 
     def prescribed_rotations(self) -> list[str]:
         return [g.name for g in self.gears.values() if g.rotation == "prescribed"]

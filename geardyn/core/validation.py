@@ -56,6 +56,8 @@ def derived_identifier_clashes(train: GearTrain) -> list[tuple[str, list[str]]]:
     els = [(b, f"bearings.{b}") for b in train.bearings] + [(m, f"meshes.{m}") for m in train.meshes]
     for s in train.shafts:
         els += [(f"{s}_lateral", f"shafts.{s} (element {s}_lateral)"), (f"{s}_torsion", f"shafts.{s} (element {s}_torsion)")]
+    for role, b in train.boundary.items():
+        els += [(e, f"boundary.{role} (element {e})") for e in b.element_names()]
     by: dict[str, list[str]] = {}
     for e, o in els:
         by.setdefault(e, []).append(o)
@@ -256,6 +258,8 @@ class Validator(Checker):
             avail.append(f"y_{g.name}")
             if g.rotation == "free":
                 avail.append(f"theta_{g.name}")
+        for b in boundary.values():
+            avail += [c.name for c in b.coordinates()]
         if order is None:
             order = avail
         elif not isinstance(order, list) or not all(isinstance(o, str) for o in order) or sorted(order) != sorted(avail):

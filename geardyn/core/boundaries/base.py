@@ -14,7 +14,14 @@
   (descriptors with values, :class:`~geardyn.core.parameters.Parameter`);
 * :meth:`Boundary.added_inertia` / :meth:`Boundary.applied_torque` - its contribution to the
   gear's rotational inertia and to the torque on it, from the parameter and input symbols
-  (``p``, ``u``: name -> symbol); None for none.
+  (``p``, ``u``: name -> symbol); None for none;
+* a kind that brings a body of its own (a motor rotor, say): :meth:`Boundary.coordinates` (its
+  coordinates, :class:`~geardyn.core.model.Coordinate`, body name = the role),
+  :meth:`Boundary.body_inertia` (the body's rotational inertia symbol), :meth:`Boundary.elements`
+  (elastic elements joining it to the train, :class:`ElementSpec`, built from ``theta(body)`` and
+  ``p``), :meth:`Boundary.element_names`, and :meth:`Boundary.torques` (which body each applied
+  torque acts on).  The derivation treats these like any other body and element (free-body loads
+  of a new element kind by virtual work, from its deflection).
 """
 from __future__ import annotations
 
@@ -33,6 +40,20 @@ def all_keys() -> frozenset[str]:
     for cls in BOUNDARY_KINDS.kinds().values():
         out |= cls.keys
     return frozenset(out)
+
+
+@dataclass(frozen=True)
+class ElementSpec:
+    """An elastic element a boundary adds: deflection, stiffness and damping as symbols (SymPy in the derivation)."""
+
+    name: str
+    kind: str
+    deflection: object
+    stiffness: object
+    damping: object
+    unit: str  # of the deflection
+    stiffness_unit: str
+    bodies: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -73,3 +94,24 @@ class Boundary:
 
     def applied_torque(self, u):
         return None
+
+    def torques(self, u) -> list[tuple[str, object]]:
+        """(body, torque) of every torque the boundary applies; default: :meth:`applied_torque` on its gear."""
+        t = self.applied_torque(u)
+        return [] if t is None else [(self.gear, t)]
+
+    def coordinates(self) -> list:
+        """Coordinates of a body the boundary adds (default: none)."""
+        return []
+
+    def body_inertia(self, body: str, p):
+        """Rotational inertia symbol of ``body`` if the boundary owns it, else None."""
+        return None
+
+    def elements(self, theta, p) -> list[ElementSpec]:
+        """Elastic elements the boundary adds; ``theta(body)`` is a body's rotation symbol."""
+        return []
+
+    def element_names(self) -> list[str]:
+        """Names of the elements of :meth:`elements` (without symbols: for the name-clash check)."""
+        return []
