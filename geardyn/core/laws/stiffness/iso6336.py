@@ -1,0 +1,103 @@
+"""``law = "iso6336"``: the stage's mean stiffness is ISO 6336-1's mesh stiffness c_gamma_alpha.
+
+ISO 6336-1:2006, method B (clause 9, spur gears, beta = 0), from the gear data alone:
+
+* q' = C1 + C2/z_n1 + C3/z_n2 + C4 x1 + C5 x1/z_n1 + C6 x2 + C7 x2/z_n2 + C8 x1^2 + C9 x2^2
+  (mm um/N) with C1..C9 = 0.04723, 0.15551, 0.25791, -0.00635, -0.11654, -0.00193, -0.24188,
+  0.00529, 0.00182 (ISO 6336-1 Table 8, :data:`geardyn.core.mesh_stiffness.ISO6336_Q_COEFFICIENTS`);
+* single stiffness c' = (1/q') C_M C_R C_B cos(beta), C_M = 0.8, C_R = 1 (solid blanks),
+  C_B = [1 + 0.5 (1.2 - h_fP/m)] [1 - 0.02 (20 deg - alpha)]; the line load is taken as
+  >= 100 N/mm (no reduction of c');
+* mesh stiffness c_gamma_alpha = c' (0.75 eps_alpha + 0.25), per unit face width, times the
+  smaller face width b; eps_alpha is the model's transverse contact ratio.
+
+ISO's values are for steel gear pairs.  ``harmonics = 0`` keeps k constant at c_gamma_alpha;
+``harmonics = n >= 1`` gives k the potential-energy method's shape over the mesh cycle
+(:mod:`.geometry`'s curve, with ``material``'s E and nu and the same bores) scaled so that its
+mean is c_gamma_alpha, kept as its first n Fourier orders.  ``phase`` shifts the curve.  The
+numbers are computed when first needed, not when the model file is loaded.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ... import reproducible
+from ...checks import _one_of
+from ...errors import ModelError, Problem
+from ...fourier import fourier_fit
+from ...geometry_law import geometry_mesh_stiffness
+from ...mesh_stiffness import iso6336_stiffness
+from ...model import Gear, Material
+from .base import STIFFNESS_LAWS, LawNumbers, StiffnessLaw, Term
+
+
+@STIFFNESS_LAWS.register
+@dataclass(frozen=True)
+class Iso6336(StiffnessLaw):
+    pinion: Gear | None = None
+    gear: Gear | None = None
+    material: Material | None = None
+    contact_ratio: float = 0.0
+    n_harmonics: int = 0
+    phase: float = 0.0  # rad
+
+    name = "iso6336"
+    keys = frozenset({"law", "material", "harmonics", "phase"})
+    rank = 6
+
+    @classmethod
+    def parse(cls, v, table, where, pair, source):
+        mat = v.ref(table.get("material"), f"{where}.material")
+        nh = table.get("harmonics")
+        ph = v.qty(table, "phase", "angle", where, positive=False)
+        ok = mat is not None  # missing or not a name: reported already
+        if pair is not None and mat is not None and mat not in pair.materials:
+            if mat not in v.raw_materials:  # a defined but invalid material is reported already
+                v.add(f"{where}.material", mat, "no such material",
+                      f"define [materials.{mat}]" + (f" or {_one_of(pair.materials, 'material')}" if pair.materials else ""))
+            ok = False
+        if isinstance(nh, bool) or not isinstance(nh, int) or not (0 <= nh <= 20):
+            v.add(f"{where}.harmonics", nh, "must be an integer in [0, 20]: 0 keeps k constant at c_gamma_alpha, "
+                  "n >= 1 keeps n Fourier orders of the potential-energy shape", "e.g. harmonics = 0")
+            ok = False
+        if not ok or ph is None or pair is None:
+            return None
+        gp, gg = pair.pinion, pair.gear
+        if (gp.addendum_coefficient, gp.dedendum_coefficient) != (gg.addendum_coefficient, gg.dedendum_coefficient):
+            v.add(f"{where}.law", "iso6336", "ISO 6336-1's C_B takes one basic rack: the law needs the same addendum and "
+                  "dedendum coefficients on both gears", "give both gears the same tooth form, or use a tabulated law")
+            return None
+        return cls(where, source, gp, gg, pair.materials[mat], pair.contact_ratio, nh, ph)
+
+    @property
+    def gear_material(self) -> str:
+        return self.material.name
+
+    def terms(self):
+        return tuple(Term(n, "cos") for n in range(1, self.n_harmonics + 1))
+
+    def iso(self):
+        """The ISO 6336-1 method B numbers of this pair (:class:`geardyn.core.mesh_stiffness.IsoStiffness`)."""
+        gp, gg = self.pinion, self.gear
+        return iso6336_stiffness(gp.teeth, gg.teeth, gp.profile_shift, gg.profile_shift, min(gp.face_width, gg.face_width),
+                                 self.contact_ratio, pressure_angle=gp.pressure_angle, dedendum_coeff=gp.dedendum_coefficient)
+
+    def compute(self):
+        iso = self.iso()
+        c_ga = reproducible.round_model_constant(iso.c_gamma_alpha_N_per_m)
+        info = {"iso6336_c_gamma_alpha_N_per_m": c_ga, "iso6336_c_prime_N_per_m": float(iso.c_prime_N_per_m),
+                "q_prime_mm_um_per_N": float(iso.q_prime), "C_B": float(iso.C_B), "contact_ratio": self.contact_ratio,
+                "material": self.material.name, "shape": "constant" if self.n_harmonics == 0 else "potential energy"}
+        if self.n_harmonics == 0:
+            return LawNumbers(c_ga, (), info)
+        try:
+            r, _ = geometry_mesh_stiffness(self.pinion, self.gear, self.material, n_harmonics=self.n_harmonics)
+        except ModelError as exc:
+            raise ModelError([Problem(f"{self.where} (iso6336 shape): {pr.field}", pr.value, pr.message, pr.fix)
+                              for pr in exc.problems], self.source) from None
+        k = np.asarray(r.mesh_stiffness, float)
+        mean, harm = fourier_fit(k * (c_ga / float(np.mean(k))), self.n_harmonics, self.phase)
+        info["potential_energy_mean_N_per_m"] = float(r.mean)
+        return LawNumbers(mean, harm, info)
