@@ -96,7 +96,7 @@ def test_a_motor_torque_is_carried_by_the_coupling():
     names = [e[0] for e in gm.elements]
     f = load.element_force[names.index("motor_coupling")]
     assert f == pytest.approx(T, rel=1e-9)
-    q = dict(zip(gm.coordinates, load.q))
+    q = dict(zip(gm.coordinates, load.q, strict=True))
     assert q["theta_motor"] - q["theta_P1"] == pytest.approx(T / 2.0e3, rel=1e-9)
 
 

@@ -76,7 +76,7 @@ def test_no_annulus_warns_and_falls_back(geo_data, mass, inertia, why):
     d["gears"]["G1"]["inertia"] = f"{inertia} kg*m^2"
     t = model_from_dict(d)  # loading runs no numerics: the bore is derived when the law computes its numbers
     with pytest.warns(UserWarning, match="no annulus reproduces") as rec:
-        t.meshes["S1"].stiffness.mean
+        assert t.meshes["S1"].stiffness.mean > 0
     msg = " ".join(str(w.message) for w in rec)
     assert why in msg and "G1" in msg and "falls back" in msg
     g = t.gears["G1"]

@@ -61,11 +61,11 @@ def test_one_implementation_for_floats_sympy_and_casadi():
 
     num = all_of(d, db, L, T, math.pi)
     s = sp.symbols("d db L T", positive=True)
-    sym = [float(e.subs(dict(zip(s, (d, db, L, T))))) for e in all_of(*s, sp.pi)]
+    sym = [float(e.subs(dict(zip(s, (d, db, L, T), strict=True)))) for e in all_of(*s, sp.pi)]
     x = ca.SX.sym("x", 4)
     f = ca.Function("f", [x], list(all_of(x[0], x[1], x[2], x[3], ca.pi)))
     cas = [float(v) for v in f(ca.DM([d, db, L, T]))]
-    for n, a, b, c in zip(names, num, sym, cas):
+    for n, a, b, c in zip(names, num, sym, cas, strict=True):
         assert b == pytest.approx(a, rel=1e-14), n
         assert c == pytest.approx(a, rel=1e-14), n
 

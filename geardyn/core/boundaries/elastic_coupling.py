@@ -63,8 +63,8 @@ class ElasticCoupling(Boundary):
                           r, kind, "coupling_damping")]
 
     def inputs(self):
-        return [Parameter(f"T_{self.role}", 0.0, "N*m", f"{self.role} torque on its rotor (positive in {self.gear}'s nominal rotation sense)",
-                          self.role, "boundary", "torque")]
+        what = f"{self.role} torque on its rotor (positive in {self.gear}'s nominal rotation sense)"
+        return [Parameter(f"T_{self.role}", 0.0, "N*m", what, self.role, "boundary", "torque")]
 
     def coordinates(self):
         return [Coordinate(f"theta_{self.body}", "theta", self.body, "rad")]

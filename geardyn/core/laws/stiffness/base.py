@@ -155,7 +155,7 @@ class StiffnessLaw:
     def expression(self, mean, amplitudes, phases, phi, ops):
         """k(phi) from symbols: ``mean + sum(term_expression)``; amplitudes/phases follow :meth:`terms`."""
         k = mean
-        for term, a, ph in zip(self.terms(), amplitudes, phases):
+        for term, a, ph in zip(self.terms(), amplitudes, phases, strict=True):
             k += self.term_expression(term, a, ph, phi, ops)
         return k
 

@@ -21,6 +21,6 @@ class Harmonics(TransmissionErrorLaw):
 
     def expression(self, amplitudes, phases, phi, ops):
         e = ops.zero
-        for h, a, ph in zip(self.harmonics, amplitudes, phases):
+        for h, a, ph in zip(self.harmonics, amplitudes, phases, strict=True):
             e = e + a * ops.sin(h.order * phi + ph)
         return e
