@@ -116,3 +116,27 @@ def test_bad_coupling_tables_are_refused_naming_the_field(edit, field, text):
     with pytest.raises(ModelError) as e:
         model_from_dict(d, "coupled.toml")
     assert any(p.field == field and text in p.message for p in e.value.problems), e.value.problems
+
+
+def test_every_problem_of_a_coupling_table_is_reported_in_one_pass():
+    """A missing key, a non-finite value and a key of no boundary kind are reported together, each once."""
+    d = copy.deepcopy(_data())
+    m = d["boundary"]["motor"]
+    m.pop("inertia")
+    m.update(coupling_stiffness="nan N*m/rad", bogus=1)
+    with pytest.raises(ModelError) as e:
+        model_from_dict(d, "coupled.toml")
+    fields = [p.field for p in e.value.problems]
+    assert "boundary.motor.inertia" in fields and "boundary.motor.coupling_stiffness" in fields
+    assert fields.count("boundary.motor.bogus") == 1
+    bogus = next(p for p in e.value.problems if p.field == "boundary.motor.bogus")
+    assert "unknown key" in bogus.message and "coupling_stiffness" in bogus.fix
+
+
+def test_an_unknown_key_of_a_free_boundary_lists_only_the_free_kinds_keys():
+    d = copy.deepcopy(_data())
+    d["boundary"]["load"]["bogus"] = 1
+    with pytest.raises(ModelError) as e:
+        model_from_dict(d, "coupled.toml")
+    probs = [p for p in e.value.problems if p.field == "boundary.load.bogus"]
+    assert len(probs) == 1 and "coupling" not in probs[0].fix, probs

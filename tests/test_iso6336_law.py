@@ -101,3 +101,34 @@ def test_geometry_model_stage_means_agree_with_the_pe_method_within_the_known_ga
     for m in t.meshes.values():
         ratio = m.stiffness.info["iso6336_c_gamma_alpha_N_per_m"] / m.stiffness.info["potential_energy_mean_N_per_m"]
         assert 0.8 < ratio < 1.25
+
+
+def test_a_non_steel_material_is_refused_not_silently_treated_as_steel():
+    """Method B's coefficients are steel's: a 1 GPa material must not give the steel value."""
+    d = tomllib.loads(builtin_model_path("two_stage").read_text(encoding="utf-8"))
+    d["materials"]["soft"] = dict(d["materials"]["steel"], youngs_modulus="1 GPa")
+    d["meshes"]["S1"]["stiffness"] = {"law": "iso6336", "material": "soft", "harmonics": 0, "phase": "0 deg"}
+    with pytest.raises(ModelError) as e:
+        model_from_dict(d, "iso.toml")
+    p = next(p for p in e.value.problems if p.field == "meshes.S1.stiffness.material")
+    assert "steel" in p.message and "geometry" in p.fix
+
+
+def test_shifts_outside_the_regression_range_warn_that_the_value_is_extrapolated():
+    law = {"law": "iso6336", "material": "steel", "harmonics": 0, "phase": "0 deg"}
+    d = tomllib.loads(builtin_model_path("two_stage").read_text(encoding="utf-8"))
+    d["meshes"]["S1"]["stiffness"] = law
+    d["gears"]["P1"]["profile_shift"] = -0.4
+    d["gears"]["G1"]["profile_shift"] = -0.4
+    t = model_from_dict(d, "iso.toml")
+    with pytest.warns(UserWarning, match="extrapolated"):
+        t.meshes["S1"].stiffness.mean
+
+
+def test_the_low_line_load_reduction_is_isos_fourth_root():
+    """ISO 6336-1: below F_t K_A / b = 100 N/mm, c' scales by (F_t K_A / b / 100 N/mm)^0.25."""
+    from geardyn.core.mesh_stiffness import iso6336_stiffness
+
+    a = iso6336_stiffness(36, 90, 0.0, 0.0, 0.021, 1.766, pressure_angle=math.radians(20.0))
+    b = iso6336_stiffness(36, 90, 0.0, 0.0, 0.021, 1.766, pressure_angle=math.radians(20.0), line_load=25e3)
+    assert b.c_prime / a.c_prime == pytest.approx(0.25**0.25, rel=1e-12)

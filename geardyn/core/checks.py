@@ -73,7 +73,7 @@ class Checker:
             return None
         if positive and (x < 0 or (x == 0 and not allow_zero)):
             self.add(fld, table[key], "must be " + ("zero or positive" if allow_zero else "positive"),
-                     f"give a physical value > 0 {si_unit(kind)}")
+                     f"give a physical value {'>= 0' if allow_zero else '> 0'} {si_unit(kind)}")
             return None
         return x
 

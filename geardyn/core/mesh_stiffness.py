@@ -281,6 +281,9 @@ class IsoStiffness:
         }
 
 
+ISO6336_SHIFT_SUM_RANGE = (-0.5, 2.0)  # x1 + x2 of the gears method B's regression was fitted to
+
+
 def iso6336_stiffness(z1, z2, x1, x2, face_width, contact_ratio, *, pressure_angle,
                       dedendum_coeff=1.25, helix_angle=0.0, C_M=0.8, C_R=1.0,
                       line_load=None) -> IsoStiffness:
@@ -290,7 +293,7 @@ def iso6336_stiffness(z1, z2, x1, x2, face_width, contact_ratio, *, pressure_ang
     pressure_angle alpha_n [rad]; dedendum_coeff h_fP/m_n [-]; helix_angle beta [rad]
     (z_n = z / cos^3 beta); C_M [-] (0.8 for solid disc gears); C_R [-] gear blank
     factor (1 for solid blanks); line_load F_t K_A / b [N/m] or None (assumed
-    >= 100 N/mm; below that c' is scaled by (line_load / 100 N/mm)).
+    >= 100 N/mm; below that c' is scaled by (line_load / 100 N/mm)^0.25).
     """
     C = ISO6336_Q_COEFFICIENTS
     zn1 = z1 / math.cos(helix_angle) ** 3
@@ -300,12 +303,13 @@ def iso6336_stiffness(z1, z2, x1, x2, face_width, contact_ratio, *, pressure_ang
     c_th = 1.0 / q
     C_B = (1.0 + 0.5 * (1.2 - dedendum_coeff)) * (1.0 - 0.02 * (20.0 - math.degrees(pressure_angle)))
     notes = []
-    if not (-0.5 <= x1 + x2 <= 2.0):
-        notes.append("x1 + x2 outside the ISO regression range -0.5..2.0")
+    lo, hi = ISO6336_SHIFT_SUM_RANGE
+    if not (lo <= x1 + x2 <= hi):
+        notes.append(f"x1 + x2 = {x1 + x2:.4g} outside the ISO regression range {lo:g} .. {hi:g}")
     load_factor = 1.0
     if line_load is not None:
-        if line_load < 1e5:
-            load_factor = line_load / 1e5
+        if line_load < 1e5:  # ISO 6336-1: c' x (F_t K_A / b / (100 N/mm))^0.25 below 100 N/mm
+            load_factor = (line_load / 1e5) ** 0.25
     else:
         notes.append("line load F_t K_A / b assumed >= 100 N/mm (no load reduction of c')")
     c_prime = c_th * C_M * C_R * C_B * math.cos(helix_angle) * load_factor

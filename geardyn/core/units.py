@@ -108,7 +108,7 @@ def parse_quantity(value: object, kind: str) -> float:
     example = f'"1.0 {next(iter(table))}"'
     if isinstance(value, bool) or not isinstance(value, str):
         raise UnitProblem(
-            f"a {kind.replace('_', ' ')} needs an explicit unit",
+            f"{_article(kind.replace('_', ' '))} needs an explicit unit",
             f"write it as a string with a unit, e.g. {example}; accepted units: {', '.join(table)}",
         )
     parts = value.strip().split(None, 1)
@@ -155,3 +155,8 @@ def range_text(lo: float | None = None, hi: float | None = None, lo_open: bool =
 def fmt(value: float, unit: str, digits: int = 4) -> str:
     """Format a number with its unit, e.g. ``fmt(1.2e9, 'N/m') -> '1.2e+09 N/m'``."""
     return f"{value:.{digits}g} {unit}"
+
+
+def _article(noun: str) -> str:
+    """``noun`` with its indefinite article ("an inertia", "a mass")."""
+    return ("an " if noun[:1] in "aeiou" else "a ") + noun

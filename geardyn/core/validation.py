@@ -335,6 +335,21 @@ class Validator(Checker):
         return d, True
 
     # -- boundaries, laws: the kinds' own classes parse their tables ------------------
+    def _boundary_keys(self, b: dict, w: str, rot, kind) -> None:
+        """Each key of a boundary table reported at most once: a key of another boundary kind does not
+        apply to this one; a key of no kind is unknown (its fix lists this kind's keys)."""
+        own = BOUNDARY_TABLE_KEYS | (kind.keys if kind is not None else frozenset())
+        every = all_boundary_keys()
+        for k in sorted(set(b) - own, key=str):
+            if k in every and kind is not None:
+                self.add(f"{w}.{k}", b[k], f"does not apply to rotation = \"{rot}\"",
+                         f"remove {k}, or choose the rotation it belongs to")
+            elif k not in every:
+                self.add(_path(w, k), b[k], "unknown key",
+                         f"remove it or use one of: {', '.join(sorted(own if kind is not None else every))}")
+        for k in sorted(BOUNDARY_TABLE_KEYS - set(b)):
+            self.add(f"{w}.{k}", "(missing)", "required key is missing", f"add {k} = ... to [{w}]")
+
     def _boundaries(self, d: dict, gears: dict) -> dict:
         boundary = {}
         bt = d.get("boundary") or {}
@@ -348,23 +363,21 @@ class Validator(Checker):
                 continue
             b = bt[role]
             w = f"boundary.{role}"
-            if not self.keys(b, all_boundary_keys(), BOUNDARY_TABLE_KEYS, w):
+            if not isinstance(b, dict):
+                self.keys(b, all_boundary_keys(), BOUNDARY_TABLE_KEYS, w)
                 continue
             gref, rot = self.ref(b.get("gear"), f"{w}.gear"), self.ref(b.get("rotation"), f"{w}.rotation")
+            kind = BOUNDARY_KINDS.get(rot) if rot is not None else None
+            self._boundary_keys(b, w, rot, kind)
             if gref is None:
                 continue
             if gref not in (d.get("gears") or {}):
                 self.add(f"{w}.gear", gref, "no such gear", _one_of(d.get("gears"), "gear"))
                 continue
-            kind = BOUNDARY_KINDS.get(rot)
             if kind is None:
-                self.add(f"{w}.rotation", rot, "must be " + " or ".join(f'"{k}"' for k in kinds),
-                         "write rotation = " + " or ".join(f'"{k}"' for k in kinds))
-                continue
-            stray = sorted(k for k in set(b) - BOUNDARY_TABLE_KEYS - kind.keys if isinstance(k, str))
-            for k in stray:
-                self.add(f"{w}.{k}", b[k], f"does not apply to rotation = \"{rot}\"", f"remove {k} or choose another rotation")
-            if stray:
+                if rot is not None:
+                    self.add(f"{w}.rotation", rot, "must be " + " or ".join(f'"{k}"' for k in kinds),
+                             "write rotation = " + " or ".join(f'"{k}"' for k in kinds))
                 continue
             out = kind.parse(self, b, w, role, gref)
             if out is None:

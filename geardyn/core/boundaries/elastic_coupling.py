@@ -41,12 +41,11 @@ class ElasticCoupling(Boundary):
                   {"inertia": "add inertia = \"... kg*m^2\" (the rotor's own inertia)",
                    "coupling_stiffness": "add coupling_stiffness = \"... N*m/rad\"",
                    "coupling_damping": "add coupling_damping = \"... N*m*s/rad\" (write \"0 N*m*s/rad\" for none)"}[k])
-        if missing:
-            return None
+        # the keys present are checked too, so every problem of the table is reported in one pass
         J = v.qty(table, "inertia", "inertia", where)
         k = v.qty(table, "coupling_stiffness", "torsional_stiffness", where)
         c = v.qty(table, "coupling_damping", "torsional_damping", where, allow_zero=True)
-        return None if None in (J, k, c) else cls(role, gear, J, k, c)
+        return None if missing or None in (J, k, c) else cls(role, gear, J, k, c)
 
     @property
     def body(self) -> str:

@@ -11,7 +11,10 @@ ISO 6336-1:2006, method B (clause 9, spur gears, beta = 0), from the gear data a
 * mesh stiffness c_gamma_alpha = c' (0.75 eps_alpha + 0.25), per unit face width, times the
   smaller face width b; eps_alpha is the model's transverse contact ratio.
 
-ISO's values are for steel gear pairs.  ``harmonics = 0`` keeps k constant at c_gamma_alpha;
+ISO's method-B values are for steel gear pairs (E_st = 206 GPa): the law refuses a material whose
+Young's modulus is outside the stated steel range 190 .. 220 GPa (use ``law = "geometry"``, the
+potential-energy method, for other materials).  When x1 + x2 is outside ISO's regression range
+-0.5 .. 2.0 the result is an extrapolation, and a warning says so.  ``harmonics = 0`` keeps k constant at c_gamma_alpha;
 ``harmonics = n >= 1`` gives k the potential-energy method's shape over the mesh cycle
 (:mod:`.geometry`'s curve, with ``material``'s E and nu and the same bores) scaled so that its
 mean is c_gamma_alpha, kept as its first n Fourier orders.  ``phase`` shifts the curve.  The
@@ -19,6 +22,7 @@ numbers are computed when first needed, not when the model file is loaded.
 """
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,9 +32,11 @@ from ...checks import _one_of
 from ...errors import ModelError, Problem
 from ...fourier import fourier_fit
 from ...geometry_law import geometry_mesh_stiffness
-from ...mesh_stiffness import iso6336_stiffness
+from ...mesh_stiffness import ISO6336_SHIFT_SUM_RANGE, iso6336_stiffness
 from ...model import Gear, Material
 from .base import STIFFNESS_LAWS, LawNumbers, StiffnessLaw, Term
+
+STEEL_MODULUS_RANGE_PA = (190e9, 220e9)  # the steels ISO 6336-1 method B's coefficients were fitted to
 
 
 @STIFFNESS_LAWS.register
@@ -64,6 +70,13 @@ class Iso6336(StiffnessLaw):
             ok = False
         if not ok or ph is None or pair is None:
             return None
+        E = pair.materials[mat].youngs_modulus
+        lo, hi = STEEL_MODULUS_RANGE_PA
+        if not (lo <= E <= hi):
+            v.add(f"{where}.material", mat,
+                  f"Young's modulus {E / 1e9:.4g} GPa: ISO 6336-1 method B is for steel gear pairs (E = {lo / 1e9:g} .. "
+                  f"{hi / 1e9:g} GPa)", 'use law = "geometry" (the potential-energy method takes any E), or a steel material')
+            return None
         gp, gg = pair.pinion, pair.gear
         if (gp.addendum_coefficient, gp.dedendum_coefficient) != (gg.addendum_coefficient, gg.dedendum_coefficient):
             v.add(f"{where}.law", "iso6336", "ISO 6336-1's C_B takes one basic rack: the law needs the same addendum and "
@@ -86,10 +99,15 @@ class Iso6336(StiffnessLaw):
 
     def compute(self):
         iso = self.iso()
+        lo, hi = ISO6336_SHIFT_SUM_RANGE
+        if not (lo <= self.pinion.profile_shift + self.gear.profile_shift <= hi):
+            warnings.warn(f"{self.where}: x1 + x2 = {self.pinion.profile_shift + self.gear.profile_shift:.4g} is outside "
+                          f"ISO 6336-1 method B's range {lo:g} .. {hi:g}: c_gamma_alpha is extrapolated", UserWarning, stacklevel=2)
         c_ga = reproducible.round_model_constant(iso.c_gamma_alpha_N_per_m)
         info = {"iso6336_c_gamma_alpha_N_per_m": c_ga, "iso6336_c_prime_N_per_m": float(iso.c_prime_N_per_m),
                 "q_prime_mm_um_per_N": float(iso.q_prime), "C_B": float(iso.C_B), "contact_ratio": self.contact_ratio,
-                "material": self.material.name, "shape": "constant" if self.n_harmonics == 0 else "potential energy"}
+                "material": self.material.name, "shape": "constant" if self.n_harmonics == 0 else "potential energy",
+                "notes": list(iso.notes)}
         if self.n_harmonics == 0:
             return LawNumbers(c_ga, (), info)
         try:
