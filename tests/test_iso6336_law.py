@@ -122,7 +122,7 @@ def test_shifts_outside_the_regression_range_warn_that_the_value_is_extrapolated
     d["gears"]["G1"]["profile_shift"] = -0.4
     t = model_from_dict(d, "iso.toml")
     with pytest.warns(UserWarning, match="extrapolated"):
-        t.meshes["S1"].stiffness.mean
+        assert t.meshes["S1"].stiffness.mean > 0
 
 
 def test_the_low_line_load_reduction_is_isos_fourth_root():
