@@ -416,7 +416,7 @@ def test_figures(solved):
     import matplotlib.pyplot as plt
     from figcheck import assert_readable
 
-    from geardyn.cli_design import design_figures
+    from geardyn.runtime.design.report import design_figures
     from geardyn.runtime import plots_design as pd
 
     for name, res in solved.items():  # the figures `geardyn optimize` writes, measured (tests/figcheck.py)

@@ -16,7 +16,7 @@ import pytest
 from independent import dop853_periods
 
 from geardyn.runtime import design as D
-from geardyn.runtime.design_verify import verify_design
+from geardyn.runtime.design.verify import verify_design
 from geardyn.runtime.dynamics import static_load
 from geardyn.runtime.generated_model import load_generated
 from geardyn.runtime.steady_state import periodic_steady_state

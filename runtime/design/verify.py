@@ -26,10 +26,13 @@ import time
 
 import numpy as np
 
-from .design import DesignModel, DesignResult, adapt_hb_order, hb_error_estimate, refine_extremum
-from .dynamics import contact_loss, static_load
-from .errors import SolverError
-from .steady_state import periodic_steady_state
+from ..dynamics import contact_loss, static_load
+from ..errors import SolverError
+from ..steady_state import periodic_steady_state
+from .harmonic_balance import refine_extremum
+from .hb_order import adapt_hb_order, hb_error_estimate
+from .model import DesignModel
+from .multistart import DesignResult
 
 REL_SLACK = 1e-6  # a limit counts as met within this relative slack (the NLP's own feasibility is ~1e-8 of the scaled limit)
 
@@ -102,7 +105,7 @@ def verify_design(dm: DesignModel, zeta, hb_objective: float | None = None) -> d
                                       "method": "closed form"}
     out = {"constraints": cons}
     if dm.needs_eig:
-        from .modal import generalized_eig
+        from ..modal import generalized_eig
 
         K, M = dm.f_KM(zeta)
         lam, _ = generalized_eig(np.array(K), np.array(M))
@@ -160,7 +163,7 @@ def verify_design(dm: DesignModel, zeta, hb_objective: float | None = None) -> d
 
 def verify_and_resolve(res: DesignResult, progress=None, ipopt_options=None) -> DesignResult:
     """Verify res; re-solve (more harmonics, or tightened limits) until verified or the attempts are spent."""
-    from .design import solve_problem
+    from .multistart import solve_problem
 
     say = progress or (lambda msg: None)
     attempts = []

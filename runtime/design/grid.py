@@ -1,0 +1,159 @@
+"""Grid checks: the prescreen, the dense verification grid and the infeasibility diagnosis."""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import ModelError, Problem
+from .budget import check_verify_points
+from .model import DesignModel
+
+
+def _grid(nz, npts):
+    axes = [np.linspace(0, 1, npts)] * nz
+    return np.array(np.meshgrid(*axes, indexing="ij")).reshape(nz, -1).T
+
+
+def grid_evaluate(dm: DesignModel, zetas, progress=None):
+    """Objective and max relative constraint violation for each row of zetas (numeric, no Ipopt)."""
+    obj = np.full(len(zetas), np.nan)
+    viol = np.zeros(len(zetas))
+    per = {}
+    if dm.prob.type == "frequency_placement" or dm.needs_eig:
+        margins = dm.eval_margin(zetas)
+    for k, zt in enumerate(zetas):
+        mass, tau, sig = dm.eval_geometry(zt)
+        cons = {"shear_stress_max": (tau - dm.prob.shear_stress_max) / dm.prob.shear_stress_max,
+                "bending_stress_max": (sig - dm.prob.bending_stress_max) / dm.prob.bending_stress_max}
+        if dm.prob.min_wall is not None and any(v.name == "bore" for v in dm.space.vars):
+            d, db, _ = dm.space.geometry(dm.space.p_of(dm.space.z_of(zt)))
+            cons["min_wall_thickness"] = (2 * dm.prob.min_wall - (d - db)) / dm.prob.min_wall
+        if dm.prob.frequency_margin_min is not None:
+            cons["frequency_margin_min"] = dm.prob.frequency_margin_min - margins[k]
+        mt = None
+        if cons.get("min_wall_thickness", -1.0) > 0:  # no shaft wall: the response is not defined; infeasible anyway
+            obj[k] = np.nan
+            for c, v in cons.items():
+                per.setdefault(c, np.zeros(len(zetas)))[k] = v
+            viol[k] = max(cons.values())
+            if progress:
+                progress(k + 1, len(zetas))
+            continue
+        if dm.needs_hb:
+            mt = dm.response_metrics(zt)
+            if dm.prob.dynamic_factor_max is not None and dm.prob.type == "lightest_shaft":
+                kv = max(r[j]["dynamic_factor"] for r in mt for j in range(len(dm.W)))
+                cons["dynamic_factor_max"] = (kv - dm.prob.dynamic_factor_max) / dm.prob.dynamic_factor_max
+            if dm.prob.dynamic_force_max is not None and dm.prob.type == "lightest_shaft":
+                fp = max(r[j]["peak"] for r in mt for j in range(len(dm.W)))
+                cons["dynamic_force_max"] = (fp - dm.prob.dynamic_force_max) / dm.prob.dynamic_force_max
+        if dm.prob.type == "frequency_placement":
+            obj[k] = margins[k]
+        elif dm.prob.type == "lightest_shaft":
+            obj[k] = mass
+        else:
+            obj[k] = dm._quiet_value(mt)
+        for c, v in cons.items():
+            per.setdefault(c, np.zeros(len(zetas)))[k] = v
+        vals = np.array(list(cons.values()), float)
+        viol[k] = np.inf if (not np.all(np.isfinite(vals)) or not np.isfinite(obj[k])) else max(0.0, vals.max())
+        if progress:
+            progress(k + 1, len(zetas))
+    return obj, viol, per
+
+
+def _better(dm):
+    """Sign: +1 if larger objective is better (margin), -1 for minimisation."""
+    return 1.0 if dm.prob.type == "frequency_placement" else -1.0
+
+
+def check_feasibility(dm: DesignModel, zetas, obj, viol, per, analytic_only=False):
+    """Raise ModelError naming the violated constraint when no prescreen design (nor the box's best corner) is feasible.
+
+    With analytic_only, only the provable cases (a stress above its allowable over the whole box) raise; the
+    grid-based diagnosis is returned as a list of Problems instead (the caller tries Ipopt first).
+    """
+    if np.any(viol <= 1e-9):
+        return []
+    probs = []
+    prob = dm.prob
+    fields = {"shear_stress_max": "constraints.shear_stress_max", "bending_stress_max": "constraints.bending_stress_max",
+              "min_wall_thickness": "variables.min_wall_thickness", "frequency_margin_min": "constraints.frequency_margin_min",
+              "dynamic_factor_max": "constraints.dynamic_factor_max", "dynamic_force_max": "constraints.dynamic_force_max"}
+    # analytic: the stresses are smallest at the largest diameter, smallest bore and (bending) shortest length
+    zbest = np.array([1.0 if v.name == "diameter" else 0.0 for v in dm.space.vars])
+    m, tau, sig = dm.eval_geometry(zbest)
+    desc = ", ".join(f"{v.name} {dm.space.z_of(zbest)[k] / v.scale:g} {v.unit}" for k, v in enumerate(dm.space.vars))
+    if tau > prob.shear_stress_max:
+        probs.append(Problem(fields["shear_stress_max"], f"{prob.shear_stress_max / 1e6:g} MPa",
+                             f"infeasible: the torsional shear stress 16 T d/(pi (d^4 - db^4)) is at least {tau / 1e6:.4g} MPa "
+                             f"over the whole design box (smallest at {desc}; T = {dm.T_shaft:.4g} N*m)",
+                             "raise the allowable, the diameter's upper bound, or lower the torque"))
+    if sig > prob.bending_stress_max:
+        probs.append(Problem(fields["bending_stress_max"], f"{prob.bending_stress_max / 1e6:g} MPa",
+                             f"infeasible: the bending stress 32 F L d/(pi (d^4 - db^4)) is at least {sig / 1e6:.4g} MPa "
+                             f"over the whole design box (smallest at {desc}; F = {dm.F_bend:.4g} N)",
+                             "raise the allowable or the diameter's upper bound, or shorten the shaft"))
+    if probs:
+        raise ModelError(probs, dm.prob.source)
+    if not probs:
+        for c, v in per.items():
+            if np.all(v > 1e-9):
+                k = int(np.argmin(v))
+                probs.append(Problem(fields.get(c, c), "(limit)",
+                                     f"infeasible on the whole prescreen grid ({len(v)} designs): best relative violation "
+                                     f"{100 * v[k]:.3g} % at " + ", ".join(f"{vv.name} {dm.space.z_of(zetas[k])[i] / vv.scale:.4g} {vv.unit}"
+                                                                            for i, vv in enumerate(dm.space.vars)),
+                                     "relax this limit or widen the design bounds"))
+    if not probs:  # the constraint that no design meeting all the others can satisfy
+        for c in per:
+            others = np.all([per[o] <= 1e-9 for o in per if o != c], axis=0) if len(per) > 1 else np.ones(len(viol), bool)
+            if others.any() and np.all(per[c][others] > 1e-9):
+                k = int(np.where(others)[0][np.argmin(per[c][others])])
+                probs.append(Problem(fields.get(c, c), "(limit)",
+                                     f"infeasible: every prescreen design that meets the other constraints violates it "
+                                     f"(best by {100 * per[c][k]:.3g} % at "
+                                     + ", ".join(f"{vv.name} {dm.space.z_of(zetas[k])[i] / vv.scale:.4g} {vv.unit}"
+                                                 for i, vv in enumerate(dm.space.vars)) + ")",
+                                     "relax this limit or widen the design bounds"))
+    if not probs:
+        k = int(np.argmin(viol))
+        worst = max(per, key=lambda c: per[c][k])
+        probs.append(Problem(fields.get(worst, worst), "(limit)",
+                             "infeasible together: each constraint is met somewhere, but no prescreen design meets all; "
+                             f"at the least-violating design {worst} is violated by {100 * per[worst][k]:.3g} %",
+                             "relax one of the limits or widen the design bounds"))
+    if analytic_only:
+        return probs
+    raise ModelError(probs, dm.prob.source)
+
+
+def verify_grid(res, points: int | None = None, progress=None) -> dict:
+    """Dense grid search on the same objective; the optimum must be within 1 % of the grid's best or better."""
+    dm = res.model
+    n = dm.prob.solver["verify_points"] if points is None else points
+    n = check_verify_points(dm.prob, dm.gm.train, n)
+    t0 = time.perf_counter()
+    zg = _grid(dm.space.nz, n)
+    obj, viol, _ = grid_evaluate(dm, zg, progress)
+    tg = time.perf_counter() - t0
+    feas = (viol <= 1e-9) & np.isfinite(obj)
+    sgn = _better(dm)
+    if not feas.any():  # no grid design meets the constraints: the optimum has nothing to be compared with
+        return {"points": len(zg), "grid_best": None, "grid_best_design": None, "optimum": res.objective,
+                "relative_shortfall": None, "within_1_percent": True, "feasible_points": 0,
+                "note": "no grid design is feasible (the feasible set is thinner than the grid spacing)",
+                "grid_wall_time_s": tg, "nlp_wall_time_s": res.wall_time_s, "time_ratio_grid_over_nlp": tg / res.wall_time_s,
+                "zeta": zg, "objective": obj, "feasible": feas}
+    k = np.where(feas)[0][np.argmax(sgn * obj[feas])]
+    gbest = float(obj[k])
+    if sgn > 0:
+        rel = (gbest - res.objective) / max(abs(gbest), 1e-12)  # > 0: grid better
+    else:
+        rel = (res.objective - gbest) / max(abs(gbest), 1e-12)
+    return {"points": len(zg), "grid_best": gbest, "grid_best_design": {v.name: float(dm.space.z_of(zg[k])[i]) for i, v in enumerate(dm.space.vars)},
+            "feasible_points": int(feas.sum()),
+            "optimum": res.objective, "relative_shortfall": float(rel), "within_1_percent": bool(rel <= 0.01),
+            "grid_wall_time_s": tg, "nlp_wall_time_s": res.wall_time_s, "time_ratio_grid_over_nlp": tg / res.wall_time_s,
+            "zeta": zg, "objective": obj, "feasible": feas}

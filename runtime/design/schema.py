@@ -1,0 +1,412 @@
+"""The design problem file: parsing and one-pass validation (every problem reported together)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..dynamics import LoadBasis
+from ..errors import ModelError, Problem
+from ..names import name_problem
+from ..units import UnitProblem, parse_quantity, range_text
+from .budget import _SOLVER_DEFAULTS, PROBLEM_TYPES, solver_budget_problems
+
+MEASURES = ("rms", "peak_to_peak")
+_TOP_KEYS = {"problem", "load", "material", "variables", "operating", "objective", "constraints", "solver"}
+
+
+# ==========================================================================
+# problem file
+# ==========================================================================
+@dataclass(frozen=True)
+class Variable:
+    name: str  # diameter | length | bore | lateral_multiplier | torsional_multiplier
+    param: str  # generated parameter name
+    lower: float  # SI
+    upper: float
+    unit: str  # display unit
+    scale: float  # display factor: value_display = value_SI / scale
+
+
+@dataclass
+class DesignProblem:
+    name: str
+    type: str
+    model: str
+    shaft: str
+    kind: str  # geometry | multipliers
+    variables: list[Variable]
+    fixed: dict[str, float]  # param -> SI value (geometry entries given as a fixed value)
+    input_torque: float  # N*m
+    speeds: list[float]  # rad/s (quiet / lightest)
+    speed_range: tuple[float, float] | None  # rad/s (frequency placement / margin constraint)
+    harmonics: list[int]  # mesh harmonics for the frequency margin
+    measure: str | None
+    mesh_weights: dict[str, float]
+    shear_stress_max: float  # Pa
+    bending_stress_max: float  # Pa
+    min_wall: float | None  # m
+    frequency_margin_min: float | None
+    dynamic_factor_max: float | None
+    dynamic_force_max: float | None
+    material: dict[str, float]  # E, G, density overrides (SI); empty = the model's
+    solver: dict
+    source: str
+    raw: dict = field(repr=False, default_factory=dict)
+    load_definition: LoadBasis = LoadBasis.MEAN  # what the mesh loads W mean (dynamics.LoadBasis)
+
+
+class _V:
+    def __init__(self, source):
+        self.source = source
+        self.problems: list[Problem] = []
+
+    def add(self, f, v, m, fix):
+        self.problems.append(Problem(f, v, m, fix))
+
+    def qty(self, table, key, kind, where, required=True):
+        fld = f"{where}.{key}"
+        if key not in table:
+            if required:
+                self.add(fld, "(missing)", "required value is missing", f"add {key} = \"<number> <unit>\" to [{where}]")
+            return None
+        try:
+            return parse_quantity(table[key], kind)
+        except UnitProblem as exc:
+            self.add(fld, table[key], exc.message, exc.fix)
+            return None
+
+    def num(self, table, key, where, lo=None, hi=None, required=True):
+        fld = f"{where}.{key}"
+        if key not in table:
+            if required:
+                self.add(fld, "(missing)", "required value is missing", f"add {key} = <number> to [{where}]")
+            return None
+        x = table[key]
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+            self.add(fld, x, "must be a finite plain number", "write e.g. 1.0")
+            return None
+        if (lo is not None and x <= lo) or (hi is not None and x >= hi):
+            rng = range_text(lo, hi, lo_open=True, hi_open=True)
+            self.add(fld, x, f"must be {rng}", f"give a dimensionless value {rng}")
+            return None
+        return float(x)
+
+
+_GEOM = {"diameter": ("d", "length", "mm", 1e-3), "length": ("L", "length", "mm", 1e-3),
+         "bore": ("db", "length", "mm", 1e-3)}
+_MULT = {"lateral_multiplier": ("slat", "1", 1.0), "torsional_multiplier": ("stor", "1", 1.0)}
+
+
+def load_problem(path, model_override: str | None = None) -> DesignProblem:
+    """Load and validate a problem file.  A relative ``model`` path in it is relative to the file's folder.
+
+    model_override (``optimize --model``) names the model when the file names none; when the file names
+    one, model_override must name the same model file, else it is refused (never a silent override).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ModelError([Problem("PROBLEM", str(path), "no such problem file", "give the path to a problem .toml file")], "command line")
+    from ..tomlfile import read_toml
+
+    return problem_from_dict(read_toml(path, "problem file"), str(path), model_override=model_override, base_dir=path.parent)
+
+
+def _model_file(model: str, base_dir: Path | None) -> Path:
+    """The model file a problem's ``model`` names: a built-in name, or a path relative to base_dir
+    (the current folder when base_dir is None).  It may not exist; load_model reports that."""
+    from ..model import builtin_model_names, builtin_model_path
+
+    if not model.endswith(".toml") and model in builtin_model_names():
+        return builtin_model_path(model)
+    p = Path(model)
+    return p if p.is_absolute() or base_dir is None else base_dir / p
+
+
+def problem_from_dict(data: dict, source: str = "problem", model_override: str | None = None,
+                      base_dir: Path | None = None) -> DesignProblem:
+    """Parse and validate a problem in one pass; all problems are reported together.
+
+    base_dir: the folder a relative ``problem.model`` path is taken from (the problem file's folder;
+    None: the current folder).  model_override: ``optimize --model``, taken from the current folder;
+    refused when the file names a different model.
+    """
+    from ..model import load_model
+    from ..structure import PROBLEM_SCHEMA, shape_problems
+
+    shape = shape_problems(data, PROBLEM_SCHEMA)
+    if shape:
+        raise ModelError(shape, source)
+    v = _V(source)
+    for k in sorted(set(data) - _TOP_KEYS):
+        v.add(k if k.strip() else repr(k), data[k], "unknown table", f"use only: {', '.join(sorted(_TOP_KEYS))}")
+    pr = data.get("problem", {})
+    name = pr.get("name", Path(source).stem)
+    bad = name_problem(name, "problem.name" if "name" in pr else f"problem.name (taken from the file name {Path(source).name!r})",
+                       example='name = "quiet_shaft"', path_name=True)
+    if bad is not None:  # the name becomes the report folder geardyn-report/design/<name>
+        v.problems.append(bad)
+        name = None
+    ptype = pr.get("type")
+    if ptype not in PROBLEM_TYPES:
+        v.add("problem.type", ptype if ptype is not None else "(missing)", "unknown problem type",
+              f"use one of: {', '.join(PROBLEM_TYPES)}")
+    file_model = pr.get("model")
+    if file_model is not None and not isinstance(file_model, str):
+        v.add("problem.model", file_model, "must be a model name or a model file path (a string)",
+              "write model = \"two_stage\" or model = \"my_train.toml\" (relative to this file's folder)")
+        file_model = None
+    model, field = None, None
+    if file_model is not None:
+        resolved = _model_file(file_model, base_dir)
+        model, field = str(resolved), "problem.model"
+        if model_override is not None and resolved.resolve() != _model_file(model_override, None).resolve():
+            v.add("--model", model_override,
+                  f"the problem file names a different model: model = {file_model!r}"
+                  + (f" ({resolved})" if str(resolved) != file_model else "") + "; --model never overrides it",
+                  "drop --model (the problem file's model is used), or change model in the problem file")
+            model = None
+    elif model_override is not None:
+        model, field = model_override, "--model"
+    train = None
+    if model is None and file_model is None and model_override is None:
+        v.add("problem.model", "(missing)", "no model is named", "add model = \"two_stage\" (or a model file path), or pass --model")
+    elif model is not None:
+        try:
+            train = load_model(model)
+        except ModelError as exc:
+            # a bad model reference is reported under the field that named it
+            v.problems += [Problem(field, p.value, p.message, p.fix) if p.field == "--model" else p for p in exc.problems]
+    shaft = pr.get("shaft")
+    if shaft is not None and (bad := name_problem(shaft, "problem.shaft", example='shaft = "intermediate"')) is not None:
+        v.problems.append(bad)
+        shaft = None
+    elif train is not None:
+        if shaft is None or shaft not in train.shafts:
+            v.add("problem.shaft", shaft if shaft is not None else "(missing)", "no such shaft in the model",
+                  f"use one of: {', '.join(train.shafts) or '(the model has no shaft)'}")
+            shaft = None
+    sh = train.shafts[shaft] if (train is not None and shaft) else None
+
+    # --- load and material
+    ld = data.get("load", {})
+    T_in = v.qty(ld, "input_torque", "torque", "load")
+    if T_in is not None and T_in <= 0:
+        v.add("load.input_torque", ld["input_torque"], "must be positive", "give the torque the motor delivers, > 0 N*m")
+        T_in = None
+    for k in sorted(set(ld) - {"input_torque", "definition"}):
+        v.add(f"load.{k}", ld[k], "unknown load setting", "use input_torque and optionally definition = \"mean\" or \"static\"")
+    load_def = LoadBasis.MEAN
+    if "definition" in ld:
+        try:
+            load_def = LoadBasis.parse(ld["definition"], "load.definition")
+        except ModelError as exc:
+            v.problems += exc.problems
+    mat = {}
+    mt = data.get("material", {})
+    if mt:
+        E = v.qty(mt, "youngs_modulus", "modulus", "material")
+        nu = v.num(mt, "poisson_ratio", "material", lo=-1.0, hi=0.5)
+        rho = v.qty(mt, "density", "density", "material")
+        for key, val in (("youngs_modulus", E), ("density", rho)):
+            if val is not None and val <= 0:
+                v.add(f"material.{key}", mt[key], "must be positive", "give a physical value > 0")
+        if E is not None and nu is not None and rho is not None:
+            mat = {"E": E, "G": E / (2 * (1 + nu)), "density": rho}
+
+    # --- variables
+    vt = data.get("variables", {})
+    kind = vt.get("kind")
+    variables, fixed = [], {}
+    if kind not in ("geometry", "multipliers"):
+        v.add("variables.kind", kind if kind is not None else "(missing)", "unknown design-variable kind",
+              "use kind = \"geometry\" (diameter, length, bore) or \"multipliers\" (lateral_multiplier, torsional_multiplier)")
+    else:
+        table = _GEOM if kind == "geometry" else _MULT
+        for k in sorted(set(vt) - set(table) - {"kind", "min_wall_thickness"}):
+            v.add(f"variables.{k}", vt[k], f"not a {kind} design variable", f"use: {', '.join(table)}")
+        for key, spec in table.items():
+            if key not in vt:
+                continue
+            prefix = spec[0]
+            param = f"{prefix}_{shaft}" if shaft else prefix
+            ent = vt[key]
+            where = f"variables.{key}"
+            if kind == "geometry" and isinstance(ent, str):
+                val = v.qty(vt, key, "length", "variables")
+                if val is not None:
+                    if val < 0 or (key != "bore" and val == 0):
+                        v.add(where, ent, "must be positive", "give a physical length")
+                    else:
+                        fixed[param] = val
+                continue
+            if not isinstance(ent, dict) or set(ent) != {"lower", "upper"}:
+                v.add(where, ent, "must be a table { lower = ..., upper = ... }" + (" or a fixed length string" if kind == "geometry" else ""),
+                      f"write {key} = " + ('{ lower = "20 mm", upper = "40 mm" }' if kind == "geometry" else "{ lower = 0.5, upper = 2.0 }"))
+                continue
+            if kind == "geometry":
+                lo = v.qty(ent, "lower", "length", where)
+                hi = v.qty(ent, "upper", "length", where)
+            else:
+                lo = v.num(ent, "lower", where)
+                hi = v.num(ent, "upper", where)
+            if lo is None or hi is None:
+                continue
+            bad = False
+            if lo < 0 or (key != "bore" and lo <= 0):
+                v.add(f"{where}.lower", ent["lower"], "outside physical sense: must be positive" + (" (bore may be 0)" if key == "bore" else ""),
+                      "give a positive lower bound")
+                bad = True
+            if hi <= lo:
+                v.add(where, f"lower {ent['lower']}, upper {ent['upper']}", "bounds are inverted or empty (upper <= lower)",
+                      "make upper > lower, or give a fixed value")
+                bad = True
+            if kind == "geometry" and hi > 1.0:
+                v.add(f"{where}.upper", ent["upper"], "outside physical sense for a gear shaft (> 1 m)", "give the bound in mm, e.g. \"60 mm\"")
+                bad = True
+            if not bad:
+                variables.append(Variable(key, param, lo, hi, spec[-2] if kind == "geometry" else "1", spec[-1]))
+        if not variables and kind in ("geometry", "multipliers"):
+            v.add("variables", "(none)", "no design variable has bounds", "give at least one variable as { lower = ..., upper = ... }")
+    min_wall = None
+    if "min_wall_thickness" in vt:
+        min_wall = v.qty(vt, "min_wall_thickness", "length", "variables")
+    if any(x.name == "bore" for x in variables) and min_wall is None and "min_wall_thickness" not in vt:
+        v.add("variables.min_wall_thickness", "(missing)", "a variable bore needs a minimum wall thickness",
+              "add min_wall_thickness = \"2 mm\" to [variables]")
+    # geometric sense of the box
+    if sh is not None and kind == "geometry":
+        rng = {x.name: (x.lower, x.upper) for x in variables}
+        d_rng = rng.get("diameter", (fixed.get(f"d_{shaft}", sh.diameter),) * 2)
+        b_rng = rng.get("bore", (fixed.get(f"db_{shaft}", sh.bore),) * 2)
+        wall = min_wall or 0.0
+        if b_rng[0] + 2 * wall >= d_rng[1]:
+            v.add("variables.bore", f"bore >= {b_rng[0] * 1e3:g} mm, diameter <= {d_rng[1] * 1e3:g} mm",
+                  "outside physical sense: the bore (plus twice the wall) is never smaller than the diameter",
+                  "lower the bore or raise the diameter's upper bound")
+
+    # --- operating
+    op = data.get("operating", {})
+    speeds, srange = [], None
+    if ptype in ("quiet_shaft", "lightest_shaft"):
+        sp = op.get("speeds")
+        if not isinstance(sp, list):
+            v.add("operating.speeds", sp if sp is not None else "(missing)", "needs a list of operating speeds",
+                  "write speeds = [\"100 rad/s\", \"120 rad/s\"]")
+        elif not sp:
+            v.add("operating.speeds", sp, "the speed set is empty", "give at least one speed, e.g. speeds = [\"120 rad/s\"]")
+        else:
+            for i, s in enumerate(sp):
+                try:
+                    x = parse_quantity(s, "speed")
+                except UnitProblem as exc:
+                    v.add(f"operating.speeds[{i}]", s, exc.message, exc.fix)
+                    continue
+                if x <= 0:
+                    v.add(f"operating.speeds[{i}]", s, "must be positive", "give an input speed > 0")
+                else:
+                    speeds.append(x)
+            if len(set(speeds)) != len(speeds):
+                v.add("operating.speeds", sp, "contains a speed twice", "list each speed once")
+    cons = data.get("constraints", {})
+    need_range = ptype == "frequency_placement" or "frequency_margin_min" in cons
+    if need_range:
+        r = op.get("speed_range")
+        if not isinstance(r, dict) or set(r) != {"lower", "upper"}:
+            v.add("operating.speed_range", r if r is not None else "(missing)", "needs a speed range { lower, upper }",
+                  "write speed_range = { lower = \"100 rad/s\", upper = \"140 rad/s\" }")
+        else:
+            lo = v.qty(r, "lower", "speed", "operating.speed_range")
+            hi = v.qty(r, "upper", "speed", "operating.speed_range")
+            if lo is not None and hi is not None:
+                if lo <= 0 or hi <= lo:
+                    v.add("operating.speed_range", f"{r['lower']} .. {r['upper']}", "the speed range is empty or inverted",
+                          "give 0 < lower < upper")
+                else:
+                    srange = (lo, hi)
+    harmonics = []
+    if need_range:
+        h = op.get("mesh_harmonics")
+        if not isinstance(h, list) or not h or any(isinstance(x, bool) or not isinstance(x, int) or x < 1 for x in h):
+            v.add("operating.mesh_harmonics", h if h is not None else "(missing)", "needs a non-empty list of integer harmonic orders >= 1",
+                  "write mesh_harmonics = [1, 2, 3]")
+        else:
+            harmonics = sorted(set(h))
+
+    # --- objective
+    ob = data.get("objective", {})
+    measure, weights = None, {}
+    if ptype == "quiet_shaft":
+        measure = ob.get("measure")
+        if measure not in MEASURES:
+            v.add("objective.measure", measure if measure is not None else "(missing)", "unknown objective",
+                  f"use one of: {', '.join(MEASURES)}")
+        w = ob.get("mesh_weights")
+        if not isinstance(w, dict) or not w:
+            v.add("objective.mesh_weights", w if w is not None else "(missing)", "needs a weight per mesh",
+                  "write mesh_weights = { S1 = 1.0, S2 = 1.0 } (0 excludes a mesh)")
+        else:
+            for mname, wt in w.items():
+                if (bad := name_problem(mname, "objective.mesh_weights (a mesh name)", example="S1")) is not None:
+                    v.problems.append(bad)
+                elif train is not None and mname not in train.meshes:
+                    v.add(f"objective.mesh_weights.{mname}", wt, "no such mesh", f"use: {', '.join(train.meshes)}")
+                elif isinstance(wt, bool) or not isinstance(wt, (int, float)) or wt < 0:
+                    v.add(f"objective.mesh_weights.{mname}", wt, "must be a number >= 0", "give a weight >= 0")
+                else:
+                    weights[mname] = float(wt)
+            if weights and sum(weights.values()) <= 0:
+                v.add("objective.mesh_weights", w, "all weights are zero", "give at least one positive weight")
+    elif ptype in PROBLEM_TYPES:  # an unknown type is already reported; do not pile consequences on it
+        for k in sorted(ob):
+            v.add(f"objective.{k}", ob[k], f"the {ptype} problem takes no objective settings (its objective is fixed)", "remove it")
+        if ptype == "lightest_shaft" and kind == "multipliers":
+            v.add("variables.kind", kind, "the lightest shaft needs geometry variables (mass depends on the geometry)", "use kind = \"geometry\"")
+
+    # --- constraints
+    known_c = {"shear_stress_max", "bending_stress_max", "frequency_margin_min", "dynamic_factor_max", "dynamic_force_max"}
+    for k in sorted(set(cons) - known_c):
+        v.add(f"constraints.{k}", cons[k], "unknown constraint", f"use: {', '.join(sorted(known_c))}")
+    tau = v.qty(cons, "shear_stress_max", "modulus", "constraints")
+    sig = v.qty(cons, "bending_stress_max", "modulus", "constraints")
+    for key, val in (("shear_stress_max", tau), ("bending_stress_max", sig)):
+        if val is not None and val <= 0:
+            v.add(f"constraints.{key}", cons[key], "must be positive", "give the allowable stress, e.g. \"150 MPa\"")
+    fm = v.num(cons, "frequency_margin_min", "constraints", lo=-1.0, hi=1.0, required=False)
+    dfm = v.num(cons, "dynamic_factor_max", "constraints", lo=1.0, required=False)
+    dfo = v.qty(cons, "dynamic_force_max", "force", "constraints", required=False)
+    if dfo is not None and dfo <= 0:
+        v.add("constraints.dynamic_force_max", cons["dynamic_force_max"], "must be positive", "give a force > 0 N")
+    if ptype == "lightest_shaft" and dfm is None and dfo is None and "dynamic_factor_max" not in cons and "dynamic_force_max" not in cons:
+        v.add("constraints.dynamic_factor_max", "(missing)", "the lightest shaft needs a dynamic limit",
+              "add dynamic_factor_max = 1.3 or dynamic_force_max = \"2000 N\"")
+    if ptype == "frequency_placement" and "frequency_margin_min" in cons:
+        v.add("constraints.frequency_margin_min", cons["frequency_margin_min"], "the margin is the objective of frequency placement",
+              "remove it")
+
+    # --- solver settings
+    st = data.get("solver", {})
+    solver = dict(_SOLVER_DEFAULTS)
+    for k, val in st.items():
+        if k not in _SOLVER_DEFAULTS:
+            v.add(f"solver.{k}", val, "unknown solver setting", f"use: {', '.join(_SOLVER_DEFAULTS)}")
+        elif k == "verify_attempts" and isinstance(val, int) and not isinstance(val, bool) and val == 0:
+            solver[k] = 0  # check the optimum, but do not re-solve a failing one
+        elif isinstance(val, bool) or not isinstance(val, type(_SOLVER_DEFAULTS[k])) or val <= 0:
+            v.add(f"solver.{k}", val, f"must be a positive {type(_SOLVER_DEFAULTS[k]).__name__}", f"e.g. {_SOLVER_DEFAULTS[k]}")
+        elif k == "verify_points" and val < 2:
+            v.add(f"solver.{k}", val, "a verification grid needs at least 2 points per design variable",
+                  f"e.g. {_SOLVER_DEFAULTS[k]}")
+        else:
+            solver[k] = val
+    if isinstance(solver["hb_tol"], float) and not math.isfinite(solver["hb_tol"]):
+        v.add("solver.hb_tol", solver["hb_tol"], "must be a finite positive number", f"e.g. {_SOLVER_DEFAULTS['hb_tol']}")
+    if not v.problems:
+        v.problems += solver_budget_problems(solver, train, ptype, len(variables), len(speeds))
+    if solver["hb_order_max"] < solver["hb_order"]:
+        v.add("solver.hb_order_max", solver["hb_order_max"], f"is below the starting order hb_order = {solver['hb_order']}",
+              "give hb_order_max >= hb_order")
+    if v.problems:
+        raise ModelError(v.problems, source)
+    return DesignProblem(name, ptype, model, shaft, kind, variables, fixed, T_in, speeds, srange, harmonics, measure,
+                         weights, tau, sig, min_wall, fm, dfm, dfo, mat, solver, source, data, load_def)
