@@ -50,6 +50,7 @@ def cmd_optimize(args) -> int:
     matplotlib.use("Agg")
     from geardyn.runtime.design import (
         check_verify_points,
+        grid_check_text,
         load_problem,
         result_json,
         solve_problem,
@@ -92,13 +93,8 @@ def cmd_optimize(args) -> int:
         print(json.dumps(data, indent=2, default=float))
     else:
         print(table_md(data))
-        if ver is not None and ver["grid_best"] is None:
-            print(f"grid check: none of the {ver['points']} grid designs is feasible; grid/NLP wall time "
-                  f"{ver['time_ratio_grid_over_nlp']:.2f}")
-        elif ver is not None:
-            print(f"grid check: optimum {ver['optimum']:.6g} vs best of {ver['points']} grid designs {ver['grid_best']:.6g} "
-                  f"({'within 1 %' if ver['within_1_percent'] else 'NOT within 1 %'}); grid/NLP wall time "
-                  f"{ver['time_ratio_grid_over_nlp']:.2f}")
+        if ver is not None:
+            print(grid_check_text(ver))
         print(f"report: {out.resolve()}")
     if data["verified"] is False:
         print(f"geardyn optimize: error: {data['time_integration_check']['status']}", file=sys.stderr)

@@ -83,9 +83,7 @@ def _legend_below(ax, handles=None, labels=None, ncol=3):
 
 
 def _objective_label(res):
-    return {"frequency_placement": "smallest relative frequency margin (maximised)",
-            "lightest_shaft": "shaft mass (kg)",
-            "quiet_shaft": f"mean {res.problem.measure} mesh-force fluctuation / mesh load"}[res.problem.type]
+    return res.model.objective.label
 
 
 def plot_history(res, ax=None):
@@ -152,8 +150,8 @@ def plot_frequencies(res, ax=None):
     fo = dm.eval_frequencies(np.atleast_2d(res.zeta))[0]
     anns = []
     if dm.needs_eig:
-        for (m, h, lo, hi) in dm.bands:
-            ax.axvspan(lo, hi, color="tab:orange" if m == dm.bands[0][0] else "tab:green", alpha=0.25)
+        for (m, h, lo, hi) in dm.eig.bands:
+            ax.axvspan(lo, hi, color="tab:orange" if m == dm.eig.bands[0][0] else "tab:green", alpha=0.25)
             anns.append(ax.annotate(f"{h}x f_{m}", (np.sqrt(lo * hi), 1.0), xycoords=ax.get_xaxis_transform(),
                                     xytext=(0, -2), textcoords="offset points", ha="center", va="top", fontsize=6,
                                     zorder=6, bbox={"boxstyle": "square,pad=0.1", "fc": "w", "ec": "none", "alpha": 0.8}))

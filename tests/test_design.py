@@ -86,7 +86,8 @@ def test_static_loads_and_symbolic_stresses(gm):
     assert F[1] == pytest.approx(W2, rel=1e-9)
     # symbolic stresses and mass equal the closed forms at that design
     d, db, L = dm.space.geometry(p)
-    mass, tau, sig = dm.eval_geometry(zeta)
+    sq = dm.eval_shaft(zeta)
+    mass, tau, sig = sq["mass"], sq["shear_stress"], sq["bending_stress"]
     assert tau == pytest.approx(16 * T_shaft * d / (math.pi * (d**4 - db**4)), rel=1e-12)
     assert sig == pytest.approx(32 * max(W1, W2) * L * d / (math.pi * (d**4 - db**4)), rel=1e-12)
     assert mass == pytest.approx(7850 * math.pi / 4 * (d**2 - db**2) * L, rel=1e-12)
@@ -169,7 +170,7 @@ def test_frequency_placement_solution(gm, solved):
     # eigenpair variables equal numpy eigh at the solution
     K, M = gm.K_mean(res.p_design), gm.M(res.p_design)
     lam_np = np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)
-    lam_x = np.sort(res.x_opt[nlp.layout["lam"]] * dm.lam_ref)
+    lam_x = np.sort(res.x_opt[nlp.layout["lam"]] * dm.eig.lam_ref)
     np.testing.assert_allclose(lam_x, lam_np, rtol=1e-8)
     # margin recomputed here from the frequencies and f_mesh = z_pinion * omega / (2 pi)
     f = np.sqrt(lam_np) / (2 * np.pi)
@@ -427,3 +428,73 @@ def test_figures(solved):
     fig, ax = plt.subplots()
     assert pd.plot_history(solved["frequency_placement"], ax=ax) is ax
     plt.close(fig)
+
+
+# --------------------------------------------------------------------------
+# one definition of each objective and constraint (issue 11), a registry of problem types
+# --------------------------------------------------------------------------
+def test_no_code_outside_the_registry_branches_on_a_problem_type_name():
+    """The type names appear as string literals only in their own problem_types module."""
+    import ast
+
+    root = Path(__file__).resolve().parents[1]
+    names = set(D.PROBLEM_TYPES)
+    files = [p for p in (root / "runtime" / "design").rglob("*.py") if "problem_types" not in p.parts]
+    files += [root / "runtime" / "plots_design.py", root / "geardyn" / "cli_design.py"]
+    for path in files:
+        tree = ast.parse(path.read_text())
+        docs = {id(n.body[0].value) for n in ast.walk(tree) if isinstance(n, (ast.Module, ast.ClassDef, ast.FunctionDef))
+                and n.body and isinstance(n.body[0], ast.Expr) and isinstance(n.body[0].value, ast.Constant)}
+        lits = {n.value for n in ast.walk(tree) if isinstance(n, ast.Constant) and isinstance(n.value, str) and id(n) not in docs}
+        assert not (lits & names), (path.name, lits & names)
+    for name, t in D.PROBLEM_TYPES.items():
+        assert t.name == name and (root / "runtime" / "design" / "problem_types" / f"{name}.py").is_file()
+
+
+@pytest.mark.parametrize("name", ["frequency_placement", "quiet_shaft", "lightest_shaft"])
+def test_nlp_grid_and_check_evaluate_one_definition(gm, name):
+    """At a start point the NLP's symbolic rows and objective (CasADi, lifted force harmonics, candidate
+    times at the refined peaks) equal the numeric evaluator's relative violations and objective (sparse
+    LU harmonic balance, batched eigvalsh), and the independent check reports the same constraints with
+    the same closed-form values."""
+    prob = _small(name)
+    dm = D.DesignModel(gm, prob)
+    nlp = D.build_nlp(dm)
+    zeta = np.full(dm.space.nz, 0.37)
+    x0, pv = D._initial_x(dm, nlp, zeta)
+    f, g = ca.Function("fg", [nlp.x, nlp.p], [nlp.f, nlp.g])(x0, pv)
+    g = np.array(g).ravel()
+    _, _, per = D.grid_evaluate(dm, zeta[None, :])
+    labels = np.array(nlp.labels)
+    assert [c.key for c in dm.constraints] == list(per)
+    for c in dm.constraints:
+        rows = g[labels == c.key]
+        assert rows.size >= 1
+        assert rows.max() == pytest.approx(per[c.key][0], rel=1e-7, abs=1e-9), c.key
+    obj = dm.objective_value(zeta)
+    nlp_obj = -obj if dm.objective.maximise else obj / dm.objective.scale
+    assert float(f) == pytest.approx(nlp_obj, rel=1e-9)
+    if not dm.needs_hb:  # (the time-integration check of the dynamic ones: tests/test_design_verified.py)
+        ver = D.verify_design(dm, zeta)
+        assert list(ver["constraints"]) == [c.key for c in dm.constraints]
+        for c in dm.constraints:
+            assert c.violation(ver["constraints"][c.key]["value"]) == pytest.approx(per[c.key][0], rel=1e-9, abs=1e-12)
+        assert ver["objective"] == pytest.approx(obj, rel=1e-9)
+
+
+def test_dynamic_limit_applies_to_every_problem_with_speeds(gm):
+    """A dynamic-factor limit on the quiet shaft is a constraint of its NLP (one row per speed, mesh and
+    candidate time); on frequency placement, which has no operating speeds, it is refused by name."""
+    d = _raw("quiet_shaft")
+    d["constraints"]["dynamic_factor_max"] = 1.6
+    d["operating"]["speeds"] = d["operating"]["speeds"][-1:]
+    d["solver"]["hb_order"] = 2
+    dm = D.DesignModel(gm, D.problem_from_dict(d, "t"))
+    assert [c.key for c in dm.constraints][-1] == "dynamic_factor_max" and dm.needs_peaks
+    nlp = D.build_nlp(dm)
+    assert nlp.labels.count("dynamic_factor_max") == len(dm.W) * dm.prob.solver["peak_slots"]
+    d = _raw("frequency_placement")
+    d["constraints"]["dynamic_factor_max"] = 1.6
+    with pytest.raises(ModelError) as e:
+        D.problem_from_dict(d, "t")
+    assert _fields(e) == ["constraints.dynamic_factor_max"]

@@ -44,7 +44,9 @@ variables -> parameter vector, static loads), ``harmonic_balance``, ``hb_order``
 error estimate, adaptive order), ``model`` (the evaluators of one problem), ``nlp`` (NLP
 assembly, KKT and derivative checks), ``multistart`` (starts, exchange method, solve),
 ``grid`` (prescreen and dense grid check), ``verify`` (the independent time-integration
-check), ``report`` (summary, JSON, Markdown, figures).
+check), ``report`` (summary, JSON, Markdown, figures), ``eigen`` (frequency margins, eigen-NLP),
+``terms`` (every objective and constraint, defined once), ``problem_types`` (the registry of
+problem types, one class per file).
 """
 
 from __future__ import annotations
@@ -62,25 +64,28 @@ from .hb_order import adapt_hb_order, estimated_quantities, hb_error_estimate
 from .model import DesignModel
 from .multistart import DesignResult, StartResult, _initial_x, run_start, solve_problem
 from .nlp import NLP, build_nlp, derivative_check, kkt_check
-from .report import design_figures, design_summary, result_json, table_md, write_report
-from .schema import (
-    MEASURES,
-    PROBLEM_TYPES,
-    DesignProblem,
-    Variable,
-    load_problem,
-    problem_from_dict,
+from .problem_types import MEASURES, PROBLEM_TYPES, ProblemType, problem_type
+from .report import (
+    design_figures,
+    design_summary,
+    grid_check_text,
+    result_json,
+    table_md,
+    write_report,
 )
+from .schema import DesignProblem, Variable, load_problem, problem_from_dict
 from .shaft import bending_stress, shear_stress
 from .space import DesignSpace, static_loads
+from .terms import Constraint, Objective, Quantities, problem_constraints
 from .verify import time_integration_metrics, verify_and_resolve, verify_design
 
 __all__ = [
     "MEASURES", "NLP", "PROBLEM_TYPES", "SOLVER_RANGES", "DesignModel", "DesignProblem", "DesignResult", "DesignSpace",
     "HarmonicBalance", "SpeedData", "StartResult", "Variable", "adapt_hb_order", "bending_stress", "build_nlp",
-    "check_feasibility", "check_verify_points", "derivative_check", "design_figures", "design_summary",
+    "check_feasibility", "check_verify_points", "derivative_check", "design_figures", "grid_check_text", "design_summary",
     "estimated_quantities", "grid_evaluate", "grid_seconds", "hb_error_estimate", "hb_unknowns", "kkt_check",
     "load_problem", "problem_from_dict", "refine_extremum", "result_json", "run_start", "shear_stress",
     "solve_problem", "solver_budget_problems", "static_loads", "table_md", "time_integration_metrics",
     "verify_and_resolve", "verify_design", "verify_grid", "write_report", "_combos", "_initial_x",
+    "ProblemType", "problem_type", "Constraint", "Objective", "Quantities", "problem_constraints",
 ]

@@ -5,8 +5,6 @@ from __future__ import annotations
 from ..errors import ModelError, Problem
 from ..limits import check_budget, check_size
 
-PROBLEM_TYPES = ("quiet_shaft", "frequency_placement", "lightest_shaft")
-
 _SOLVER_DEFAULTS = {  # numerical settings, not physical values (documented in docs/design.md)
     "hb_order": 4, "prescreen_points": 9, "starts": 3, "verify_points": 31, "time_samples": 4096,
     "peak_slots": 12, "exchange_rounds": 6, "max_iter": 300, "tol": 1e-8,
@@ -40,31 +38,34 @@ def hb_unknowns(train, hb_order: int, n_speeds: int) -> int:
     return len(train.coordinates()) * (2 * s_max - 1) * max(n_speeds, 1)
 
 
-def grid_seconds(train, ptype: str, solver: dict, points: int, nz: int, n_speeds: int) -> float:
-    """Estimated time of evaluating a grid of points^nz designs."""
-    per = (EIG_SECONDS_PER_DESIGN if ptype == "frequency_placement"
-           else GRID_SECONDS_PER_UNKNOWN * hb_unknowns(train, solver["hb_order"], n_speeds))
+def grid_seconds(train, ptype, solver: dict, points: int, nz: int, n_speeds: int) -> float:
+    """Estimated time of evaluating a grid of points^nz designs of problem type `ptype` (a ``ProblemType``):
+    a harmonic-balance solve per design when it uses operating speeds, else an eigenvalue problem."""
+    per = (GRID_SECONDS_PER_UNKNOWN * hb_unknowns(train, solver["hb_order"], n_speeds) if ptype.uses_speeds
+           else EIG_SECONDS_PER_DESIGN)
     return float(points) ** nz * per
 
 
 def solver_budget_problems(solver: dict, train, ptype, nz: int, n_speeds: int) -> list[Problem]:
-    """Every solver setting within its range, and the NLP and the grids within the memory and time limits."""
+    """Every solver setting within its range, and the NLP and the grids within the memory and time limits.
+
+    ptype: the ``ProblemType`` (None when the problem file's type is unknown: ranges only)."""
     probs = []
     for key, (lo, hi) in SOLVER_RANGES.items():
         try:
             check_size(f"solver.{key}", solver[key], lo, hi, "a numerical setting; see docs/design.md", source="problem")
         except ModelError as exc:
             probs += exc.problems
-    if probs or train is None or ptype not in PROBLEM_TYPES or nz == 0:
+    if probs or train is None or ptype is None or nz == 0:
         return probs
     try:
-        if ptype != "frequency_placement":
+        if ptype.uses_speeds:
             U = hb_unknowns(train, solver["hb_order"], n_speeds)
             check_budget("solver.hb_order", solver["hb_order"],
                          f"a harmonic-balance NLP of up to {U} unknowns ({n_speeds} speed(s))",
                          memory_bytes=U * HB_BYTES_PER_UNKNOWN, seconds=HB_SECONDS_COEFF * U**1.5,
                          fix="lower hb_order (4 resolves the built-in trains) or use fewer speeds", source="problem")
-        if ptype != "frequency_placement" and solver["hb_order_max"] > solver["hb_order"]:
+        if ptype.uses_speeds and solver["hb_order_max"] > solver["hb_order"]:
             Umax = hb_unknowns(train, solver["hb_order_max"], n_speeds)
             check_budget("solver.hb_order_max", solver["hb_order_max"],
                          f"the adaptive harmonic order may reach a harmonic-balance NLP of up to {Umax} unknowns",
@@ -87,6 +88,6 @@ def check_verify_points(prob, train, points) -> int:
                    source="grid verification")
     nz = len(prob.variables)
     check_budget("verify_points", n, f"a grid of {n}^{nz} = {float(n) ** nz:.4g} designs",
-                 seconds=grid_seconds(train, prob.type, prob.solver, n, nz, len(prob.speeds)),
+                 seconds=grid_seconds(train, prob.problem_type, prob.solver, n, nz, len(prob.speeds)),
                  fix=f"use fewer verify points (default {_SOLVER_DEFAULTS['verify_points']})", source="grid verification")
     return n

@@ -16,24 +16,22 @@ def _grid(nz, npts):
 
 
 def grid_evaluate(dm: DesignModel, zetas, progress=None):
-    """Objective and max relative constraint violation for each row of zetas (numeric, no Ipopt)."""
+    """Objective and largest relative constraint violation of each row of zetas (numeric, no Ipopt).
+
+    The objective and every constraint are the problem's own definitions (``terms``) on the numeric
+    design quantities.  Returns (objective, violation, {constraint: relative violation}); a design
+    whose shaft has no wall (a ``guards_response`` constraint violated) gets no dynamic response and
+    a NaN objective.
+    """
     obj = np.full(len(zetas), np.nan)
     viol = np.zeros(len(zetas))
     per = {}
-    if dm.prob.type == "frequency_placement" or dm.needs_eig:
-        margins = dm.eval_margin(zetas)
+    margins = dm.eval_margins(zetas) if dm.needs_eig else None
     for k, zt in enumerate(zetas):
-        mass, tau, sig = dm.eval_geometry(zt)
-        cons = {"shear_stress_max": (tau - dm.prob.shear_stress_max) / dm.prob.shear_stress_max,
-                "bending_stress_max": (sig - dm.prob.bending_stress_max) / dm.prob.bending_stress_max}
-        if dm.prob.min_wall is not None and any(v.name == "bore" for v in dm.space.vars):
-            d, db, _ = dm.space.geometry(dm.space.p_of(dm.space.z_of(zt)))
-            cons["min_wall_thickness"] = (2 * dm.prob.min_wall - (d - db)) / dm.prob.min_wall
-        if dm.prob.frequency_margin_min is not None:
-            cons["frequency_margin_min"] = dm.prob.frequency_margin_min - margins[k]
-        mt = None
-        if cons.get("min_wall_thickness", -1.0) > 0:  # no shaft wall: the response is not defined; infeasible anyway
-            obj[k] = np.nan
+        q = dm.quantities(zt, margins=None if margins is None else margins[k], response=False)
+        cons = {c.key: c.violation(c.value(q)) for c in dm.constraints if c.reads != "mesh"}
+        if any(cons[c.key] > 0 for c in dm.constraints if c.guards_response):
+            # no shaft wall: the response is not defined; infeasible anyway
             for c, v in cons.items():
                 per.setdefault(c, np.zeros(len(zetas)))[k] = v
             viol[k] = max(cons.values())
@@ -41,19 +39,11 @@ def grid_evaluate(dm: DesignModel, zetas, progress=None):
                 progress(k + 1, len(zetas))
             continue
         if dm.needs_hb:
-            mt = dm.response_metrics(zt)
-            if dm.prob.dynamic_factor_max is not None and dm.prob.type == "lightest_shaft":
-                kv = max(r[j]["dynamic_factor"] for r in mt for j in range(len(dm.W)))
-                cons["dynamic_factor_max"] = (kv - dm.prob.dynamic_factor_max) / dm.prob.dynamic_factor_max
-            if dm.prob.dynamic_force_max is not None and dm.prob.type == "lightest_shaft":
-                fp = max(r[j]["peak"] for r in mt for j in range(len(dm.W)))
-                cons["dynamic_force_max"] = (fp - dm.prob.dynamic_force_max) / dm.prob.dynamic_force_max
-        if dm.prob.type == "frequency_placement":
-            obj[k] = margins[k]
-        elif dm.prob.type == "lightest_shaft":
-            obj[k] = mass
-        else:
-            obj[k] = dm._quiet_value(mt)
+            q.mesh = dm.response_metrics(zt)
+        for c in dm.constraints:
+            if c.reads == "mesh":
+                cons[c.key] = c.violation(c.value(q))
+        obj[k] = dm.objective.value(q)
         for c, v in cons.items():
             per.setdefault(c, np.zeros(len(zetas)))[k] = v
         vals = np.array(list(cons.values()), float)
@@ -61,11 +51,6 @@ def grid_evaluate(dm: DesignModel, zetas, progress=None):
         if progress:
             progress(k + 1, len(zetas))
     return obj, viol, per
-
-
-def _better(dm):
-    """Sign: +1 if larger objective is better (margin), -1 for minimisation."""
-    return 1.0 if dm.prob.type == "frequency_placement" else -1.0
 
 
 def check_feasibility(dm: DesignModel, zetas, obj, viol, per, analytic_only=False):
@@ -77,35 +62,27 @@ def check_feasibility(dm: DesignModel, zetas, obj, viol, per, analytic_only=Fals
     if np.any(viol <= 1e-9):
         return []
     probs = []
-    prob = dm.prob
-    fields = {"shear_stress_max": "constraints.shear_stress_max", "bending_stress_max": "constraints.bending_stress_max",
-              "min_wall_thickness": "variables.min_wall_thickness", "frequency_margin_min": "constraints.frequency_margin_min",
-              "dynamic_factor_max": "constraints.dynamic_factor_max", "dynamic_force_max": "constraints.dynamic_force_max"}
-    # analytic: the stresses are smallest at the largest diameter, smallest bore and (bending) shortest length
+    fields = {c.key: c.field for c in dm.constraints}
+    # analytic: constraints whose value is smallest at one corner of the box (the stresses: the largest
+    # diameter, smallest bore and shortest length) are infeasible everywhere when infeasible there
     zbest = np.array([1.0 if v.name == "diameter" else 0.0 for v in dm.space.vars])
-    m, tau, sig = dm.eval_geometry(zbest)
+    q = dm.quantities(zbest, response=False)
     desc = ", ".join(f"{v.name} {dm.space.z_of(zbest)[k] / v.scale:g} {v.unit}" for k, v in enumerate(dm.space.vars))
-    if tau > prob.shear_stress_max:
-        probs.append(Problem(fields["shear_stress_max"], f"{prob.shear_stress_max / 1e6:g} MPa",
-                             f"infeasible: the torsional shear stress 16 T d/(pi (d^4 - db^4)) is at least {tau / 1e6:.4g} MPa "
-                             f"over the whole design box (smallest at {desc}; T = {dm.T_shaft:.4g} N*m)",
-                             "raise the allowable, the diameter's upper bound, or lower the torque"))
-    if sig > prob.bending_stress_max:
-        probs.append(Problem(fields["bending_stress_max"], f"{prob.bending_stress_max / 1e6:g} MPa",
-                             f"infeasible: the bending stress 32 F L d/(pi (d^4 - db^4)) is at least {sig / 1e6:.4g} MPa "
-                             f"over the whole design box (smallest at {desc}; F = {dm.F_bend:.4g} N)",
-                             "raise the allowable or the diameter's upper bound, or shorten the shaft"))
+    for c in dm.constraints:
+        if c.smallest_at_corner:
+            val = c.value(q)
+            if val > c.limit:
+                probs.append(Problem(c.field, c.limit_text(), c.corner_message(val, desc, dm), c.corner_fix))
     if probs:
         raise ModelError(probs, dm.prob.source)
-    if not probs:
-        for c, v in per.items():
-            if np.all(v > 1e-9):
-                k = int(np.argmin(v))
-                probs.append(Problem(fields.get(c, c), "(limit)",
-                                     f"infeasible on the whole prescreen grid ({len(v)} designs): best relative violation "
-                                     f"{100 * v[k]:.3g} % at " + ", ".join(f"{vv.name} {dm.space.z_of(zetas[k])[i] / vv.scale:.4g} {vv.unit}"
-                                                                            for i, vv in enumerate(dm.space.vars)),
-                                     "relax this limit or widen the design bounds"))
+    for c, v in per.items():
+        if np.all(v > 1e-9):
+            k = int(np.argmin(v))
+            probs.append(Problem(fields.get(c, c), "(limit)",
+                                 f"infeasible on the whole prescreen grid ({len(v)} designs): best relative violation "
+                                 f"{100 * v[k]:.3g} % at " + ", ".join(f"{vv.name} {dm.space.z_of(zetas[k])[i] / vv.scale:.4g} {vv.unit}"
+                                                                        for i, vv in enumerate(dm.space.vars)),
+                                 "relax this limit or widen the design bounds"))
     if not probs:  # the constraint that no design meeting all the others can satisfy
         for c in per:
             others = np.all([per[o] <= 1e-9 for o in per if o != c], axis=0) if len(per) > 1 else np.ones(len(viol), bool)
@@ -139,7 +116,7 @@ def verify_grid(res, points: int | None = None, progress=None) -> dict:
     obj, viol, _ = grid_evaluate(dm, zg, progress)
     tg = time.perf_counter() - t0
     feas = (viol <= 1e-9) & np.isfinite(obj)
-    sgn = _better(dm)
+    sgn = dm.objective.sign
     if not feas.any():  # no grid design meets the constraints: the optimum has nothing to be compared with
         return {"points": len(zg), "grid_best": None, "grid_best_design": None, "optimum": res.objective,
                 "relative_shortfall": None, "within_1_percent": True, "feasible_points": 0,

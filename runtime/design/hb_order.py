@@ -4,19 +4,16 @@ from __future__ import annotations
 import numpy as np
 
 from .model import DesignModel
-from .schema import DesignProblem
 
 
-def estimated_quantities(prob: DesignProblem) -> tuple[str, ...]:
-    """The response quantities the problem's objective and constraints use (what the HB error estimate watches)."""
-    if prob.type == "lightest_shaft":
-        return ("peak",)
-    return ("rms",) if prob.measure == "rms" else ("peak", "min")
+def estimated_quantities(dm: DesignModel) -> tuple[str, ...]:
+    """The response quantities the problem's objective and constraints read (what the HB error estimate watches)."""
+    return dm.response_quantities
 
 
 def hb_error_estimate(dm: DesignModel, zetas, reference: DesignModel | None = None) -> dict:
     """A posteriori error of the harmonic balance at order H: twice the largest change, from order H
-    to H + 2, of the response quantities the problem uses (:func:`estimated_quantities`: the peak for
+    to H + 2, of the response quantities the problem uses (:func:`estimated_quantities`: e.g. the peak for
     the dynamic limits, the RMS or the peak and minimum for the quiet shaft), divided by the mesh load
     (dynamic-factor units), over the given designs, speeds and meshes.
 
@@ -29,12 +26,12 @@ def hb_error_estimate(dm: DesignModel, zetas, reference: DesignModel | None = No
     for k, z in enumerate(np.atleast_2d(zetas)):
         for i, (ra, rb) in enumerate(zip(dm.response_metrics(z), ref.response_metrics(z))):
             for j, W in enumerate(dm.W):
-                for key in estimated_quantities(dm.prob):
+                for key in estimated_quantities(dm):
                     e = abs(ra[j][key] - rb[j][key]) / W
                     if e > eta:
                         eta, worst = e, (k, float(dm.prob.speeds[i]), dm.mesh_names[j], key)
     return {"order": dm.hb_order, "reference_order": ref.hb_order, "error_estimate": 2.0 * eta, "worst": worst,
-            "quantities": list(estimated_quantities(dm.prob))}
+            "quantities": list(estimated_quantities(dm))}
 
 
 def adapt_hb_order(dm: DesignModel, zetas, progress=None) -> tuple[DesignModel, list[dict]]:

@@ -5,9 +5,15 @@ import casadi as ca
 import numpy as np
 
 from ..dynamics import LoadBasis, contact_loss
+from .eigen import EigenBands
 from .harmonic_balance import HarmonicBalance, refine_extremum
 from .schema import DesignProblem
 from .space import DesignSpace, static_loads
+from .terms import Quantities, problem_constraints
+
+SHAFT_KEYS = ("mass", "shear_stress", "bending_stress", "wall")
+
+RESPONSE_QUANTITIES = ("mean", "rms", "peak", "min")  # what a mesh response carries (N)
 
 
 class DesignModel:
@@ -20,6 +26,16 @@ class DesignModel:
     hb_order : int, optional
         Harmonic-balance order H (default: the problem's ``solver.hb_order``, the
         start of the adaptive choice in :func:`solve_problem`).
+
+    Attributes
+    ----------
+    objective : terms.Objective
+        The problem type's objective.
+    constraints : list of terms.Constraint
+        The problem's constraints (``terms.problem_constraints``).
+    needs_hb, needs_eig : bool
+        The objective or a constraint reads the dynamic response (harmonic balance ``hb``) or the
+        frequency margins (``eig``, an :class:`~.eigen.EigenBands`).
     """
 
     def __init__(self, gm, prob: DesignProblem, hb_order: int | None = None):
@@ -31,69 +47,44 @@ class DesignModel:
         self.W = np.array([self.loads["mesh_load"][m] for m in self.mesh_names])
         self.T_shaft = self.loads["shaft_torque"][prob.shaft]
         self.F_bend = float(max(self.W))  # cantilever tip load: the larger transmitted mesh load
-        self.needs_hb = prob.type in ("quiet_shaft", "lightest_shaft")
-        self.needs_eig = prob.type == "frequency_placement" or prob.frequency_margin_min is not None
+        self.mass_nominal = sp.mass(sp.p_base)
+        self.constraints = problem_constraints(prob, sp.has_bore_variable)
+        self.objective = prob.problem_type.objective(prob, self)
+        reads = {self.objective.reads} | {c.reads for c in self.constraints}
+        self.needs_hb = "mesh" in reads
+        self.needs_eig = "margins" in reads
+        # the mesh response quantities the objective and the constraints read (the HB error estimate watches them)
+        used = set(self.objective.quantities).union(*(c.quantities for c in self.constraints))
+        self.response_quantities = tuple(k for k in RESPONSE_QUANTITIES if k in used)
+        self.needs_peaks = any(k in ("peak", "min") for k in self.response_quantities)  # candidate-time slots
         self.hb = HarmonicBalance(gm, sp, prob.speeds, self.hb_order) if self.needs_hb else None
+        self.eig = EigenBands(gm, sp.p_base, prob.speed_range, prob.harmonics) if self.needs_eig else None
         # tightening of the dynamic limits per (speed, mesh) after a failed time-integration check (1 = none)
         self.limit_scale = np.ones((len(prob.speeds), len(self.W))) if self.needs_hb else None
         # symbolic design
         self.zeta = ca.SX.sym("zeta", sp.nz)
         z = ca.DM(sp.lb) + ca.DM(sp.ub - sp.lb) * self.zeta
         self.p_sym = sp.p_of(z)
-        d, db, L = sp.geometry(self.p_sym)
-        self.mass_sym = sp.density * ca.pi * (d**2 - db**2) / 4 * L
-        self.tau_sym = 16 * self.T_shaft * d / (ca.pi * (d**4 - db**4))
-        self.sig_sym = 32 * self.F_bend * L * d / (ca.pi * (d**4 - db**4))
-        self.mass_nominal = sp.mass(self.space.p_base)
-        if self.needs_eig:
-            self._eig_setup()
+        shaft = sp.shaft_quantities(self.p_sym, self.T_shaft, self.F_bend)
+        self.f_shaft = ca.Function("shaft", [self.zeta], [shaft[k] for k in SHAFT_KEYS], ["zeta"], list(SHAFT_KEYS))
+        F = gm.functions
+        self.f_KM = ca.Function("KM", [self.zeta], [F["K_mean"](self.p_sym), F["M"](self.p_sym)])
         if self.needs_hb:
             a, _ = self.hb.wind_up(self.p_sym)
-            self.u_sym = float(self.W[self.hb.input_mesh]) / a
+            self.f_u = ca.Function("u_static", [self.zeta], [float(self.W[self.hb.input_mesh]) / a])
+            self.f_change = ca.Function("design_change", [self.zeta], list(self.hb.design_change(self.p_sym)))
             nts = prob.solver["time_samples"]
             self.ts = [np.arange(nts) * sd.Tc / nts for sd in self.hb.data]
             self.E = [self.hb.time_matrix(i, self.ts[i]) for i in range(len(self.hb.data))]
-        self._numeric_functions()
-
-    # ---- eigen set-up ------------------------------------------------
-    def _eig_setup(self):
-        prob, gm = self.prob, self.gm
-        M0 = gm.M(self.space.p_base)
-        K0 = gm.K_mean(self.space.p_base)
-        from ..modal import generalized_eig
-
-        lam0, _ = generalized_eig(K0, M0)
-        self.eig_modes = [i for i in range(gm.n) if lam0[i] > 1e-6 * lam0.max() and np.sqrt(lam0[i]) / (2 * np.pi) > 1.0]
-        self.lam_ref = lam0[self.eig_modes]
-        self.Sq = 1.0 / np.sqrt(np.abs(np.diag(M0)))
-        lo, hi = prob.speed_range
-        self.bands = []  # (mesh, harmonic, f_lo, f_hi)
-        for m in gm.train.meshes:
-            for h in prob.harmonics:
-                self.bands.append((m, h, h * gm.train.mesh_frequency(m, lo), h * gm.train.mesh_frequency(m, hi)))
-        self.n_pairs = len(self.eig_modes) * len(self.bands)
-
-    def margins_from_freqs(self, f):
-        """(modes, bands) signed relative margins: max(1 - f/lo, f/hi - 1); negative inside the band."""
-        lo = np.array([b[2] for b in self.bands]); hi = np.array([b[3] for b in self.bands])
-        f = np.asarray(f)[..., :, None]
-        return np.maximum(1 - f / lo, f / hi - 1)
 
     # ---- numeric evaluators -------------------------------------------
-    def _numeric_functions(self):
-        z = self.zeta
-        self.f_geom = ca.Function("geom", [z], [self.mass_sym, self.tau_sym, self.sig_sym])
-        d, db, _ = self.space.geometry(self.p_sym)
-        self.f_wall = ca.Function("wall", [z], [d - db])
-        if self.needs_hb:
-            self.f_u = ca.Function("u_static", [z], [self.u_sym])
-            self.f_change = ca.Function("design_change", [z], list(self.hb.design_change(self.p_sym)))
-        F = self.gm.functions
-        self.f_KM = ca.Function("KM", [z], [F["K_mean"](self.p_sym), F["M"](self.p_sym)])
+    def eval_shaft(self, zeta) -> dict:
+        """The shaft quantities (``space.DesignSpace.shaft_quantities``) of one design, numeric."""
+        return {k: float(v) for k, v in zip(SHAFT_KEYS, self.f_shaft(zeta))}
 
-    def eval_geometry(self, zeta):
-        m, t, s = self.f_geom(zeta)
-        return float(m), float(t), float(s)
+    def shaft_symbolic(self, zeta) -> dict:
+        """The shaft quantities of symbolic design variables zeta (SX or MX)."""
+        return dict(zip(SHAFT_KEYS, self.f_shaft(zeta)))
 
     def eval_frequencies(self, zeta_batch):
         """Natural frequencies (Hz) of the mean system for a batch (B, nz) of designs."""
@@ -108,9 +99,14 @@ class DesignModel:
         lam = np.linalg.eigvalsh(0.5 * (A + np.swapaxes(A, 1, 2)))
         return np.sqrt(np.clip(lam, 0, None)) / (2 * np.pi)
 
-    def eval_margin(self, zeta_batch):
-        f = self.eval_frequencies(zeta_batch)[:, self.eig_modes]
-        return self.margins_from_freqs(f).reshape(f.shape[0], -1).min(axis=1)
+    def eval_margins(self, zeta_batch) -> np.ndarray:
+        """(B, modes * bands) frequency margins of a batch of designs (batched eigvalsh)."""
+        f = self.eval_frequencies(zeta_batch)[:, self.eig.modes]
+        return self.eig.margins(f).reshape(f.shape[0], -1)
+
+    def eval_margin(self, zeta_batch) -> np.ndarray:
+        """(B,) smallest frequency margin of a batch of designs."""
+        return self.eval_margins(zeta_batch).min(axis=1)
 
     @property
     def mean_load(self) -> bool:
@@ -179,43 +175,29 @@ class DesignModel:
         sd = self.hb.data[i]
         return refine_extremum(v, np.array([m for m in sd.SF if m != 0], float) * sd.w0, sd.Tc, t0, sign)
 
-    # ---- the objective value of a design (the same as the NLP's) ------
-    def objective_value(self, zeta, metrics=None):
-        pt = self.prob.type
-        if pt == "frequency_placement":
-            return float(self.eval_margin(np.atleast_2d(zeta))[0])
-        if pt == "lightest_shaft":
-            return self.eval_geometry(zeta)[0]
-        mt = metrics if metrics is not None else self.response_metrics(zeta)
-        return self._quiet_value(mt)
+    # ---- the design quantities: what objectives and constraints read (terms) ------
+    def quantities(self, zeta, metrics=None, margins=None, response: bool = True) -> Quantities:
+        """The numeric design quantities of one design (the grid's and the prescreen's evaluator).
 
-    def _quiet_value(self, mt):
-        key = self.prob.measure
-        tot = 0.0
-        for r in mt:
-            for j, m in enumerate(self.mesh_names):
-                w = self.prob.mesh_weights.get(m, 0.0)
-                val = r[j]["rms"] if key == "rms" else r[j]["peak"] - r[j]["min"]
-                tot += w * val / self.W[j]
-        return tot / len(mt)
+        metrics / margins: already computed ones (``response_metrics``, a row of ``eval_margins``);
+        response False: leave the dynamic response out (a design without a shaft wall).
+        """
+        mesh = None
+        if self.needs_hb and response:
+            mesh = metrics if metrics is not None else self.response_metrics(zeta)
+        if self.needs_eig and margins is None:
+            margins = self.eval_margins(np.atleast_2d(zeta))[0]
+        return Quantities(self.eval_shaft(zeta), margins, mesh, self.W)
 
-    def constraint_values(self, zeta, metrics=None):
-        """{constraint: (value, limit, violation >= 0 means violated by that much, relative)}."""
-        prob = self.prob
-        mass, tau, sig = self.eval_geometry(zeta)
-        c = {"shear_stress_max": (tau, prob.shear_stress_max), "bending_stress_max": (sig, prob.bending_stress_max)}
-        z = self.space.z_of(np.asarray(zeta))
-        if prob.min_wall is not None and any(v.name == "bore" for v in self.space.vars):
-            p = self.space.p_of(z)
-            d, db, _ = self.space.geometry(p)
-            c["min_wall_thickness"] = (2 * prob.min_wall - (d - db), 0.0)  # value <= 0
-        if prob.frequency_margin_min is not None:
-            mg = float(self.eval_margin(np.atleast_2d(zeta))[0])
-            c["frequency_margin_min"] = (-mg, -prob.frequency_margin_min)
-        if prob.type == "lightest_shaft":
-            mt = metrics if metrics is not None else self.response_metrics(zeta)
-            if prob.dynamic_factor_max is not None:
-                c["dynamic_factor_max"] = (max(r[j]["dynamic_factor"] for r in mt for j in range(len(self.W))), prob.dynamic_factor_max)
-            if prob.dynamic_force_max is not None:
-                c["dynamic_force_max"] = (max(r[j]["peak"] for r in mt for j in range(len(self.W))), prob.dynamic_force_max)
-        return {k: (v, lim, (v - lim) / (abs(lim) if lim else prob.min_wall)) for k, (v, lim) in c.items()}
+    def objective_value(self, zeta, metrics=None) -> float:
+        """The objective of one design (the same definition the NLP optimises)."""
+        return float(self.objective.value(self.quantities(zeta, metrics)))
+
+    def constraint_values(self, zeta, metrics=None) -> dict:
+        """{constraint: (value, limit, relative violation (value - limit) / scale; > 0 violated)}."""
+        q = self.quantities(zeta, metrics)
+        out = {}
+        for c in self.constraints:
+            v = c.value(q)
+            out[c.key] = (v, c.limit, c.violation(v))
+        return out

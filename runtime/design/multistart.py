@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import ModelError, Problem, SolverError
-from .grid import _better, _grid, check_feasibility, grid_evaluate
+from .grid import _grid, check_feasibility, grid_evaluate
 from .hb_order import adapt_hb_order, hb_error_estimate
 from .model import DesignModel
 from .nlp import NLP, build_nlp, kkt_check
@@ -49,7 +49,7 @@ class DesignResult:
     nlp: NLP = field(repr=False, default=None)
     hb_history: list = field(default_factory=list)  # adaptive harmonic order: the estimates tried
     hb_estimate: dict | None = None  # a posteriori HB error estimate at this optimum
-    verification: dict | None = None  # the independent check of this optimum (design_verify)
+    verification: dict | None = None  # the independent check of this optimum (verify)
     attempts: list = field(default_factory=list)  # earlier optima that failed the check, and what was changed
 
     @property
@@ -61,31 +61,17 @@ class DesignResult:
         return {v.name: float(self.z[k]) for k, v in enumerate(self.problem.variables)}
 
 
-def _eig_start(dm: DesignModel, zeta):
-    K, M = dm.f_KM(zeta)
-    from ..modal import generalized_eig
-
-    lam, Phi = generalized_eig(np.array(K), np.array(M))
-    lam, Phi = lam[dm.eig_modes], Phi[:, dm.eig_modes]
-    Phis = Phi / dm.Sq[:, None]  # scaled coordinates, phi^T Ms phi = 1
-    f = np.sqrt(lam) / (2 * np.pi)
-    lo = np.array([b[2] for b in dm.bands]); hi = np.array([b[3] for b in dm.bands])
-    below = (1 - f[:, None] / lo) >= (f[:, None] / hi - 1)
-    side = np.where(below, -1.0, 1.0)
-    return lam / dm.lam_ref, Phis, side, f
-
-
 def _initial_x(dm: DesignModel, nlp: NLP, zeta):
     x0 = np.zeros(int(nlp.x.numel()))
     pv = np.zeros(int(nlp.p.numel()))
     x0[nlp.layout["zeta"]] = zeta
     if dm.needs_eig:
-        lam, Phis, side, f = _eig_start(dm, zeta)
+        lam, Phis, side, f = dm.eig.start(*dm.f_KM(zeta))
         x0[nlp.layout["lam"]] = lam
         x0[nlp.layout["phi"]] = Phis.T.ravel()  # vec (column-major) of (n, nmod)
         pv[nlp.p_layout["side"]] = side.T.ravel()  # vec of (nmod, nbands) column-major
         if "t_margin" in nlp.layout:
-            x0[nlp.layout["t_margin"]] = float(dm.margins_from_freqs(f).min())
+            x0[nlp.layout["t_margin"]] = float(dm.eig.margins(f).min())
     mt = None
     if dm.needs_hb:
         hbs = dm.solve_hb_numeric(zeta)
@@ -177,19 +163,7 @@ def run_start(dm: DesignModel, nlp: NLP, zeta0, warm=None) -> tuple[StartResult,
         # exchange: is the dense-time peak covered by the slots?
         hbs = dm.solve_hb_numeric(zeta)
         mt = dm.response_metrics(zeta, hbs)
-        worst = 0.0
-        for i, r in enumerate(mt):
-            for j in range(len(dm.W)):
-                if dm.prob.type == "lightest_shaft":
-                    lim = []
-                    if dm.prob.dynamic_factor_max is not None:
-                        lim.append(dm.prob.dynamic_factor_max * dm.W[j] * dm.limit_scale[i, j])
-                    if dm.prob.dynamic_force_max is not None:
-                        lim.append(dm.prob.dynamic_force_max * dm.limit_scale[i, j])
-                    worst = max(worst, (r[j]["peak"] - min(lim)) / min(lim))
-                else:
-                    worst = max(worst, (r[j]["peak"] - x[nlp.layout[f"Fmax_{i}_{j}"]][0]) / dm.W[j],
-                                (x[nlp.layout[f"Fmin_{i}_{j}"]][0] - r[j]["min"]) / dm.W[j])
+        worst = _exchange_gap(dm, nlp, x, mt)
         if worst <= 1e-6 or rounds >= dm.prob.solver["exchange_rounds"]:
             if worst > 1e-6:
                 return StartResult(zeta0, None, None, f"exchange method did not converge (time-peak exceeds the slots by {worst:.2e})",
@@ -207,13 +181,31 @@ def run_start(dm: DesignModel, nlp: NLP, zeta0, warm=None) -> tuple[StartResult,
     sr = StartResult(zeta0, zeta, obj, st["return_status"], True, iters, time.perf_counter() - t0, rounds, path, hist)
     if dm.needs_eig:
         # the eigenpair variables must be the eigenpairs of the design (no two collapsed onto one)
-        f_nlp = np.sort(np.sqrt(x[nlp.layout["lam"]] * dm.lam_ref) / (2 * np.pi))
-        f_eig = np.sort(dm.eval_frequencies(np.atleast_2d(zeta))[0][dm.eig_modes])
+        f_nlp = np.sort(np.sqrt(x[nlp.layout["lam"]] * dm.eig.lam_ref) / (2 * np.pi))
+        f_eig = np.sort(dm.eval_frequencies(np.atleast_2d(zeta))[0][dm.eig.modes])
         if np.abs(f_nlp - f_eig).max() > 1e-6 * f_eig.max():
             sr.success, sr.status = False, "eigenpair variables collapsed (NLP frequencies differ from eigh)"
             sr.note = f"max |f_nlp - f_eigh| = {np.abs(f_nlp - f_eig).max():.3g} Hz"
             return sr, None
     return sr, out
+
+
+def _exchange_gap(dm: DesignModel, nlp: NLP, x, mt) -> float:
+    """How far the dense-time peaks exceed what the candidate-time slots enforce: the largest relative
+    violation of a dynamic constraint (its tightened limit) and the largest epigraph gap / W."""
+    worst = 0.0
+    for c in dm.constraints:
+        if c.per_mesh:
+            for i, r in enumerate(mt):
+                for j in range(len(dm.W)):
+                    lim = c.limit * dm.limit_scale[i, j]
+                    worst = max(worst, (c.mesh_value(r[j], dm.W[j]) - lim) / lim)
+    for i, r in enumerate(mt):
+        for j in range(len(dm.W)):
+            if f"Fmax_{i}_{j}" in nlp.layout:
+                worst = max(worst, (r[j]["peak"] - x[nlp.layout[f"Fmax_{i}_{j}"]][0]) / dm.W[j],
+                            (x[nlp.layout[f"Fmin_{i}_{j}"]][0] - r[j]["min"]) / dm.W[j])
+    return worst
 
 
 def _refresh_epigraph(dm, nlp, x, mt):
@@ -276,7 +268,7 @@ def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResul
         pres = {"points": len(zg), "wall_time_s": time.perf_counter() - tp, "zeta": zg, "objective": obj, "violation": viol}
         say(f"prescreen: {len(zg)} designs in {pres['wall_time_s']:.2f} s"
             + (" - none feasible; trying Ipopt from the least-violating designs" if grid_infeasible else ""))
-    sgn = _better(dm)
+    sgn = dm.objective.sign
     feas = np.where(viol <= 1e-9)[0]
     order = feas[np.argsort(-sgn * obj[feas])]
     if grid_infeasible:
@@ -288,7 +280,7 @@ def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResul
     seen_patterns = set()
     for k in order:
         if dm.needs_eig:
-            pat = tuple(_eig_start(dm, zg[k])[2].ravel())
+            pat = tuple(dm.eig.start(*dm.f_KM(zg[k]))[2].ravel())
             if pat in seen_patterns:
                 continue
             seen_patterns.add(pat)

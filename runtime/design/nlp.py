@@ -1,12 +1,14 @@
 """NLP assembly (CasADi MX graph, Ipopt), the KKT check and the derivative checks."""
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
-from .model import DesignModel
+from .model import RESPONSE_QUANTITIES, DesignModel
+from .terms import Quantities
 
 
 class _Recorder(ca.Callback):
@@ -76,148 +78,193 @@ class NLP:
         return self._warm
 
 
+class NLPBuilder:
+    """The decision variables, parameters and constraint rows of an NLP under construction.
+
+    MX graph: the large linear parts of the harmonic balance stay single sparse-matrix nodes (their
+    Jacobian is the matrix itself); the small nonlinear pieces are SX functions of the design variables.
+    """
+
+    def __init__(self):
+        self.xs, self.lbx, self.ubx, self.layout = [], [], [], {}
+        self.ps, self.p_layout = [], {}
+        self.g, self.lbg, self.ubg, self.labels = [], [], [], []
+
+    @staticmethod
+    def sym(name: str, *shape) -> ca.MX:
+        """A new symbol (not yet a variable or parameter)."""
+        return ca.MX.sym(name, *shape)
+
+    def addx(self, name: str, sym, lo, hi) -> None:
+        """Decision variables `sym` with bounds lo, hi, under `name` in the layout."""
+        k0 = sum(int(s.numel()) for s in self.xs)
+        self.xs.append(sym); self.lbx.extend(lo); self.ubx.extend(hi)
+        self.layout[name] = slice(k0, k0 + int(sym.numel()))
+
+    def addp(self, name: str, sym) -> None:
+        """NLP parameters `sym` under `name`."""
+        k0 = sum(int(s.numel()) for s in self.ps)
+        self.ps.append(sym); self.p_layout[name] = slice(k0, k0 + int(sym.numel()))
+
+    def addg(self, expr, lo, hi, label: str) -> None:
+        """Constraint rows lo <= expr <= hi, each labelled `label`."""
+        n = int(expr.numel())
+        self.g.append(expr); self.lbg.extend(np.broadcast_to(lo, (n,))); self.ubg.extend(np.broadcast_to(hi, (n,)))
+        self.labels.extend([label] * n)
+
+
+class _SlotResponse(Mapping):
+    """Mesh j at speed i seen at candidate-time slot k: peak = F(t_peak_k), min = F(t_min_k) (symbolic)."""
+
+    def __init__(self, view, k):
+        self.view, self.k = view, k
+
+    def __getitem__(self, key):
+        if key == "peak":
+            return self.view.F_at(self.view.tp[self.k])
+        if key == "min":
+            return self.view.F_at(self.view.tm[self.k])
+        return self.view[key]
+
+    def __iter__(self):
+        return iter(RESPONSE_QUANTITIES)
+
+    def __len__(self):
+        return len(RESPONSE_QUANTITIES)
+
+
+class _MeshView(Mapping):
+    """Mesh j at speed i in the NLP: mean and rms from the lifted force harmonics (Parseval); peak and min
+    as epigraph variables over the candidate-time slots, created when first read (objectives); :meth:`slots`
+    gives one response per slot (constraints: every slot is a member)."""
+
+    def __init__(self, b: NLPBuilder, dm: DesignModel, i: int, j: int, F, tp, tm, slots: int):
+        self.b, self.dm, self.i, self.j, self.F, self.n_slots = b, dm, i, j, F, slots
+        base = (i * len(dm.W) + j) * slots
+        self.tp = None if tp is None else [tp[base + k] for k in range(slots)]
+        self.tm = None if tm is None else [tm[base + k] for k in range(slots)]
+        self._ext = None
+
+    def F_at(self, t):
+        return ca.dot(self.dm.hb.time_row(self.i)(t), self.F)
+
+    def slots(self) -> list[_SlotResponse]:
+        return [_SlotResponse(self, k) for k in range(self.n_slots)]
+
+    def _epigraph(self):
+        b, i, j, W = self.b, self.i, self.j, self.dm.W[self.j]
+        m = self.dm.mesh_names[j]
+        fmax, fmin = b.sym(f"Fmax_{i}_{j}"), b.sym(f"Fmin_{i}_{j}")
+        b.addx(f"Fmax_{i}_{j}", fmax, [-np.inf], [np.inf]); b.addx(f"Fmin_{i}_{j}", fmin, [-np.inf], [np.inf])
+        for k in range(self.n_slots):
+            b.addg((fmax - self.F_at(self.tp[k])) / W, 0.0, np.inf, f"peak_epigraph_{m}")
+            b.addg((self.F_at(self.tm[k]) - fmin) / W, 0.0, np.inf, f"min_epigraph_{m}")
+        return fmax, fmin
+
+    def __getitem__(self, key):
+        if key == "mean":
+            return self.F[0]
+        if key == "rms":
+            return ca.sqrt(ca.dot(ca.DM(self.dm.hb.rms_weights(self.i)), self.F ** 2))
+        if key in ("peak", "min"):
+            if self._ext is None:
+                self._ext = self._epigraph()
+            return self._ext[0] if key == "peak" else self._ext[1]
+        raise KeyError(key)
+
+    def __iter__(self):
+        return iter(RESPONSE_QUANTITIES)
+
+    def __len__(self):
+        return len(RESPONSE_QUANTITIES)
+
+
+def _hb_block(b: NLPBuilder, dm: DesignModel, zeta) -> list[list]:
+    """The periodic steady state by harmonic balance at every speed; returns the lifted force harmonics
+    (N) per speed and mesh.  Mean load: the wind-up per speed is a variable (a multiple of the
+    mean-stiffness one) with the input mesh's harmonic 0 equal to W."""
+    hb = dm.hb
+    out = []
+    for i, sd in enumerate(hb.data):
+        X = b.sym(f"X{i}", hb.nx[i])
+        b.addx(f"X{i}", X, [-np.inf] * hb.nx[i], [np.inf] * hb.nx[i])
+        ui = dm.f_u(zeta)
+        if dm.mean_load:  # the wind-up at this speed, as a multiple of the mean-stiffness one
+            v = b.sym(f"windup_{i}")
+            b.addx(f"windup_{i}", v, [0.2], [5.0])
+            ui = ui * v
+        b.addg(hb.residual_from_change(i, X, dm.f_change(zeta), ui), 0.0, 0.0, f"periodic_steady_state_{sd.w:g}")
+        # lifted force harmonics (scaled by the mesh load): keeps the Lagrangian Hessian sparse
+        Fl = []
+        for j, Fe in enumerate(hb.force_harmonics(i, X, ui)):
+            Fs = b.sym(f"F{i}_{j}", int(Fe.numel()))
+            b.addx(f"F{i}_{j}", Fs, [-np.inf] * int(Fe.numel()), [np.inf] * int(Fe.numel()))
+            b.addg(Fs - Fe / dm.W[j], 0.0, 0.0, f"force_harmonics_{sd.w:g}")
+            if dm.mean_load and j == hb.input_mesh:
+                if sd.SF[0] != 0:  # pragma: no cover - the force harmonics always start with the mean
+                    raise RuntimeError("the first lifted force harmonic is not the mean")
+                b.addg(Fs[0] - 1.0, 0.0, 0.0, f"mean_load_{sd.w:g}")
+            Fl.append(Fs * dm.W[j])
+        out.append(Fl)
+    return out
+
+
+def _add_members(b: NLPBuilder, c, members, limit=None) -> None:
+    """Every member of constraint c as a row (member - limit) / scale <= 0."""
+    lim = c.limit if limit is None else limit
+    for v in members:
+        b.addg((v - lim) / c.scale, -np.inf, 0.0, c.key)
+
+
 def build_nlp(dm: DesignModel, ipopt_options: dict | None = None) -> NLP:
+    """The design NLP of `dm` and its Ipopt solver: the problem's objective and constraints (``terms``)
+    evaluated on symbolic design quantities.
+
+    Variables: the normalised design ``zeta``; eigenpairs ``lam``, ``phi`` (frequency margins, ``eigen``);
+    harmonics ``X<i>``, wind-ups ``windup_<i>``, lifted force harmonics ``F<i>_<j>`` (dynamic response);
+    epigraph variables (``t_margin``, ``Fmax_<i>_<j>``, ``Fmin_<i>_<j>``) where an objective needs them.
+    Parameters: the side pattern ``side``, candidate times ``t_peak``, ``t_min`` (exchange method), the
+    per-(speed, mesh) tightening ``limit_scale`` of the dynamic limits.
+    """
     prob = dm.prob
-    xs, lbx, ubx, layout = [], [], [], {}
-    ps, p_layout = [], {}
-    g, lbg, ubg, labels = [], [], [], []
-
-    def addx(name, sym, lo, hi):
-        k0 = sum(int(s.numel()) for s in xs)
-        xs.append(sym); lbx.extend(lo); ubx.extend(hi)
-        layout[name] = slice(k0, k0 + int(sym.numel()))
-
-    def addp(name, sym):
-        k0 = sum(int(s.numel()) for s in ps)
-        ps.append(sym); p_layout[name] = slice(k0, k0 + int(sym.numel()))
-
-    def addg(expr, lo, hi, label):
-        g.append(expr); lbg.extend(np.broadcast_to(lo, (int(expr.numel()),))); ubg.extend(np.broadcast_to(hi, (int(expr.numel()),)))
-        labels.extend([label] * int(expr.numel()))
-
-    # MX graph: the large linear parts of the harmonic balance stay single sparse-matrix nodes (their
-    # Jacobian is the matrix itself); the small nonlinear pieces are SX functions of the design variables
-    SYM = ca.MX
+    b = NLPBuilder()
     nz = dm.space.nz
-    zeta = SYM.sym("zeta", nz)
-    addx("zeta", zeta, [0.0] * nz, [1.0] * nz)
-    mass, tau, sig = dm.f_geom(zeta)
-    # stresses (scaled by the allowables)
-    addg(tau / prob.shear_stress_max, -np.inf, 1.0, "shear_stress_max")
-    addg(sig / prob.bending_stress_max, -np.inf, 1.0, "bending_stress_max")
-    if prob.min_wall is not None and any(v.name == "bore" for v in dm.space.vars):
-        addg((dm.f_wall(zeta) - 2 * prob.min_wall) / prob.min_wall, 0.0, np.inf, "min_wall_thickness")
-    f = 0
-    # eigenpairs
+    zeta = b.sym("zeta", nz)
+    b.addx("zeta", zeta, [0.0] * nz, [1.0] * nz)
+    q = Quantities(dm.shaft_symbolic(zeta), None, None, dm.W)
+    for c in dm.constraints:
+        if c.reads == "shaft":
+            _add_members(b, c, c.members(q))
     if dm.needs_eig:
-        n = dm.gm.n
-        nmod = len(dm.eig_modes)
-        lam = SYM.sym("lam", nmod)
-        phi = SYM.sym("phi", n, nmod)
-        addx("lam", lam, [1e-4] * nmod, [np.inf] * nmod)
-        addx("phi", ca.vec(phi), [-np.inf] * (n * nmod), [np.inf] * (n * nmod))
-        side = SYM.sym("side", nmod, len(dm.bands))
-        addp("side", ca.vec(side))
         Kz, Mz = dm.f_KM(zeta)
-        S = ca.DM(np.diag(dm.Sq))
-        Ks, Ms = S @ Kz @ S, S @ Mz @ S
-        freqs = []
-        for k in range(nmod):
-            lk = lam[k] * dm.lam_ref[k]
-            addg(ca.mtimes(Ks - lk * Ms, phi[:, k]) / dm.lam_ref[k], 0.0, 0.0, f"eigen_{k + 1}")
-            addg(ca.mtimes(phi[:, k].T, ca.mtimes(Ms, phi[:, k])), 1.0, 1.0, f"eigen_norm_{k + 1}")
-            freqs.append(ca.sqrt(lk) / (2 * ca.pi))
-        for k in range(nmod - 1):  # ascending order: no two eigenpair variables can collapse onto one eigenpair
-            addg((lam[k + 1] * dm.lam_ref[k + 1] - (1 + 1e-4) * lam[k] * dm.lam_ref[k]) / dm.lam_ref[k + 1], 0.0, np.inf,
-                 f"eigen_order_{k + 1}")
-        margins = []
-        for k in range(nmod):
-            for b, (_, _, flo, fhi) in enumerate(dm.bands):
-                s = side[k, b]
-                edge = (1 - s) / 2 * flo + (1 + s) / 2 * fhi
-                margins.append(s * (freqs[k] / edge - 1))
-        margins = ca.vertcat(*margins)
-        if prob.type == "frequency_placement":
-            tvar = SYM.sym("t_margin")
-            addx("t_margin", tvar, [-1.0], [10.0])
-            addg(margins - tvar, 0.0, np.inf, "frequency_margin")
-            f = -tvar
-        else:
-            addg(margins, prob.frequency_margin_min, np.inf, "frequency_margin_min")
-    # periodic steady state
+        q.margins = dm.eig.nlp_margins(b, Kz, Mz)
+        for c in dm.constraints:
+            if c.reads == "margins":
+                _add_members(b, c, c.members(q))
     if dm.needs_hb:
-        hb = dm.hb
-        Fh_all = []
-        for i, sd in enumerate(hb.data):
-            X = SYM.sym(f"X{i}", hb.nx[i])
-            addx(f"X{i}", X, [-np.inf] * hb.nx[i], [np.inf] * hb.nx[i])
-            ui = dm.f_u(zeta)
-            if dm.mean_load:  # the wind-up at this speed, as a multiple of the mean-stiffness one
-                v = SYM.sym(f"windup_{i}")
-                addx(f"windup_{i}", v, [0.2], [5.0])
-                ui = ui * v
-            addg(hb.residual_from_change(i, X, dm.f_change(zeta), ui), 0.0, 0.0, f"periodic_steady_state_{sd.w:g}")
-            # lifted force harmonics (scaled by the mesh load): keeps the Lagrangian Hessian sparse
-            Fl = []
-            for j, Fe in enumerate(hb.force_harmonics(i, X, ui)):
-                Fs = SYM.sym(f"F{i}_{j}", int(Fe.numel()))
-                addx(f"F{i}_{j}", Fs, [-np.inf] * int(Fe.numel()), [np.inf] * int(Fe.numel()))
-                addg(Fs - Fe / dm.W[j], 0.0, 0.0, f"force_harmonics_{sd.w:g}")
-                if dm.mean_load and j == hb.input_mesh:
-                    assert sd.SF[0] == 0  # the first lifted entry is the mean (harmonic 0)
-                    addg(Fs[0] - 1.0, 0.0, 0.0, f"mean_load_{sd.w:g}")
-                Fl.append(Fs * dm.W[j])
-            Fh_all.append(Fl)
-        nm = len(dm.mesh_names)
+        Fh = _hb_block(b, dm, zeta)
+        nm, ns = len(dm.mesh_names), len(dm.hb.data)
         slots = prob.solver["peak_slots"]
-        need_peaks = prob.type == "lightest_shaft" or prob.measure == "peak_to_peak"
-        if need_peaks:
-            tp = SYM.sym("t_peak", len(hb.data) * nm * slots)
-            tm = SYM.sym("t_min", len(hb.data) * nm * slots)
-            addp("t_peak", tp); addp("t_min", tm)
-
-        def F_at(i, j, tsym):
-            return ca.dot(hb.time_row(i)(tsym), Fh_all[i][j])
-
-        if prob.type == "quiet_shaft":
-            tot = 0
-            for i in range(len(hb.data)):
-                wts = ca.DM(hb.rms_weights(i))
-                for j, m in enumerate(dm.mesh_names):
-                    w = prob.mesh_weights.get(m, 0.0)
-                    if w == 0:
-                        continue
-                    if prob.measure == "rms":
-                        tot += w * ca.sqrt(ca.dot(wts, Fh_all[i][j] ** 2)) / dm.W[j]
-                    else:
-                        fmax = SYM.sym(f"Fmax_{i}_{j}"); fmin = SYM.sym(f"Fmin_{i}_{j}")
-                        addx(f"Fmax_{i}_{j}", fmax, [-np.inf], [np.inf]); addx(f"Fmin_{i}_{j}", fmin, [-np.inf], [np.inf])
-                        for k in range(slots):
-                            kk = (i * nm + j) * slots + k
-                            addg((fmax - F_at(i, j, tp[kk])) / dm.W[j], 0.0, np.inf, f"peak_epigraph_{m}")
-                            addg((F_at(i, j, tm[kk]) - fmin) / dm.W[j], 0.0, np.inf, f"min_epigraph_{m}")
-                        tot += w * (fmax - fmin) / dm.W[j]
-            f = tot / len(hb.data)
-        else:  # lightest shaft
-            f = mass / dm.mass_nominal
+        tp = tm = None
+        if dm.needs_peaks:
+            tp, tm = b.sym("t_peak", ns * nm * slots), b.sym("t_min", ns * nm * slots)
+            b.addp("t_peak", tp); b.addp("t_min", tm)
+        q.mesh = [[_MeshView(b, dm, i, j, Fh[i][j], tp, tm, slots) for j in range(nm)] for i in range(ns)]
+        per_mesh = [c for c in dm.constraints if c.per_mesh]
+        if per_mesh:
             # the limits times a per-(speed, mesh) scale <= 1: tightened after a failed time-integration check
-            lim_s = SYM.sym("limit_scale", len(hb.data) * nm)
-            addp("limit_scale", lim_s)
-            for i in range(len(hb.data)):
-                for j, m in enumerate(dm.mesh_names):
-                    for k in range(slots):
-                        kk = (i * nm + j) * slots + k
-                        Fk = F_at(i, j, tp[kk])
-                        if prob.dynamic_factor_max is not None:
-                            addg(Fk / dm.W[j] - prob.dynamic_factor_max * lim_s[i * nm + j], -np.inf, 0.0, "dynamic_factor_max")
-                        if prob.dynamic_force_max is not None:
-                            addg(Fk / prob.dynamic_force_max - lim_s[i * nm + j], -np.inf, 0.0, "dynamic_force_max")
-    if prob.type == "lightest_shaft" and not dm.needs_hb:
-        f = mass / dm.mass_nominal
-    x = ca.vertcat(*xs)
-    p = ca.vertcat(*ps) if ps else SYM(0, 1)
-    nlp = NLP(x, p, f, ca.vertcat(*g), np.array(lbx, float), np.array(ubx, float), np.array(lbg, float), np.array(ubg, float),
-              labels, layout, p_layout)
+            lim_s = b.sym("limit_scale", ns * nm)
+            b.addp("limit_scale", lim_s)
+            for c in per_mesh:
+                for i in range(ns):
+                    for j in range(nm):
+                        _add_members(b, c, [c.mesh_value(r, dm.W[j]) for r in q.mesh[i][j].slots()],
+                                     c.limit * lim_s[i * nm + j])
+    f = dm.objective.nlp_value(q, b)
+    x = ca.vertcat(*b.xs)
+    p = ca.vertcat(*b.ps) if b.ps else ca.MX(0, 1)
+    nlp = NLP(x, p, f, ca.vertcat(*b.g), np.array(b.lbx, float), np.array(b.ubx, float), np.array(b.lbg, float),
+              np.array(b.ubg, float), b.labels, b.layout, b.p_layout)
     opts = {"print_time": False, "ipopt.sb": "yes", "ipopt.print_level": 0,
             "ipopt.max_iter": prob.solver["max_iter"], "ipopt.tol": prob.solver["tol"],
             "ipopt.mu_strategy": "adaptive"}

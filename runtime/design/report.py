@@ -13,7 +13,8 @@ def design_summary(dm: DesignModel, zeta) -> dict:
     p = dm.space.p_of(z)
     d, db, L = dm.space.geometry(p)
     ks, kt = dm.space.stiffness(p)
-    mass, tau, sig = dm.eval_geometry(zeta)
+    sq = dm.eval_shaft(zeta)
+    mass, tau, sig = sq["mass"], sq["shear_stress"], sq["bending_stress"]
     f = dm.eval_frequencies(np.atleast_2d(zeta))[0]
     out = {"diameter_mm": d * 1e3, "bore_mm": db * 1e3, "length_mm": L * 1e3,
            "lateral_multiplier": float(p[dm.space.names["slat"]]), "torsional_multiplier": float(p[dm.space.names["stor"]]),
@@ -161,6 +162,17 @@ def design_figures(res, ver=None) -> dict:
         ax.figure.tight_layout()
         figs[name] = ax.figure
     return figs
+
+
+def grid_check_text(verification: dict) -> str:
+    """One line on the dense grid check (:func:`verify_grid` output) for the terminal."""
+    ver = verification
+    if ver["grid_best"] is None:
+        return (f"grid check: none of the {ver['points']} grid designs is feasible; grid/NLP wall time "
+                f"{ver['time_ratio_grid_over_nlp']:.2f}")
+    return (f"grid check: optimum {ver['optimum']:.6g} vs best of {ver['points']} grid designs {ver['grid_best']:.6g} "
+            f"({'within 1 %' if ver['within_1_percent'] else 'NOT within 1 %'}); grid/NLP wall time "
+            f"{ver['time_ratio_grid_over_nlp']:.2f}")
 
 
 def write_report(out, data: dict, res: DesignResult, verification: dict | None = None, figures: bool = True) -> None:

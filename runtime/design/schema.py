@@ -9,9 +9,9 @@ from ..dynamics import LoadBasis
 from ..errors import ModelError, Problem
 from ..names import name_problem
 from ..units import UnitProblem, parse_quantity, range_text
-from .budget import _SOLVER_DEFAULTS, PROBLEM_TYPES, solver_budget_problems
+from .budget import _SOLVER_DEFAULTS, solver_budget_problems
+from .problem_types import PROBLEM_TYPES, ProblemType
 
-MEASURES = ("rms", "peak_to_peak")
 _TOP_KEYS = {"problem", "load", "material", "variables", "operating", "objective", "constraints", "solver"}
 
 
@@ -30,8 +30,10 @@ class Variable:
 
 @dataclass
 class DesignProblem:
+    """A validated design problem (SI units throughout); built by :func:`problem_from_dict`."""
+
     name: str
-    type: str
+    type: str  # the registered problem type's name (problem_types.PROBLEM_TYPES)
     model: str
     shaft: str
     kind: str  # geometry | multipliers
@@ -41,8 +43,7 @@ class DesignProblem:
     speeds: list[float]  # rad/s (quiet / lightest)
     speed_range: tuple[float, float] | None  # rad/s (frequency placement / margin constraint)
     harmonics: list[int]  # mesh harmonics for the frequency margin
-    measure: str | None
-    mesh_weights: dict[str, float]
+    objective_settings: dict  # the [objective] settings, as the problem type parsed them
     shear_stress_max: float  # Pa
     bending_stress_max: float  # Pa
     min_wall: float | None  # m
@@ -54,6 +55,11 @@ class DesignProblem:
     source: str
     raw: dict = field(repr=False, default_factory=dict)
     load_definition: LoadBasis = LoadBasis.MEAN  # what the mesh loads W mean (dynamics.LoadBasis)
+
+    @property
+    def problem_type(self) -> ProblemType:
+        """The registered problem type (``problem_types``)."""
+        return PROBLEM_TYPES[self.type]
 
 
 class _V:
@@ -147,9 +153,10 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
     if bad is not None:  # the name becomes the report folder geardyn-report/design/<name>
         v.problems.append(bad)
         name = None
-    ptype = pr.get("type")
-    if ptype not in PROBLEM_TYPES:
-        v.add("problem.type", ptype if ptype is not None else "(missing)", "unknown problem type",
+    type_name = pr.get("type")
+    ptype = PROBLEM_TYPES.get(type_name) if isinstance(type_name, str) else None
+    if ptype is None:
+        v.add("problem.type", type_name if type_name is not None else "(missing)", "unknown problem type",
               f"use one of: {', '.join(PROBLEM_TYPES)}")
     file_model = pr.get("model")
     if file_model is not None and not isinstance(file_model, str):
@@ -288,7 +295,7 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
     # --- operating
     op = data.get("operating", {})
     speeds, srange = [], None
-    if ptype in ("quiet_shaft", "lightest_shaft"):
+    if ptype is not None and ptype.uses_speeds:
         sp = op.get("speeds")
         if not isinstance(sp, list):
             v.add("operating.speeds", sp if sp is not None else "(missing)", "needs a list of operating speeds",
@@ -309,7 +316,7 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
             if len(set(speeds)) != len(speeds):
                 v.add("operating.speeds", sp, "contains a speed twice", "list each speed once")
     cons = data.get("constraints", {})
-    need_range = ptype == "frequency_placement" or "frequency_margin_min" in cons
+    need_range = (ptype is not None and ptype.needs_speed_range) or "frequency_margin_min" in cons
     if need_range:
         r = op.get("speed_range")
         if not isinstance(r, dict) or set(r) != {"lower", "upper"}:
@@ -335,33 +342,9 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
 
     # --- objective
     ob = data.get("objective", {})
-    measure, weights = None, {}
-    if ptype == "quiet_shaft":
-        measure = ob.get("measure")
-        if measure not in MEASURES:
-            v.add("objective.measure", measure if measure is not None else "(missing)", "unknown objective",
-                  f"use one of: {', '.join(MEASURES)}")
-        w = ob.get("mesh_weights")
-        if not isinstance(w, dict) or not w:
-            v.add("objective.mesh_weights", w if w is not None else "(missing)", "needs a weight per mesh",
-                  "write mesh_weights = { S1 = 1.0, S2 = 1.0 } (0 excludes a mesh)")
-        else:
-            for mname, wt in w.items():
-                if (bad := name_problem(mname, "objective.mesh_weights (a mesh name)", example="S1")) is not None:
-                    v.problems.append(bad)
-                elif train is not None and mname not in train.meshes:
-                    v.add(f"objective.mesh_weights.{mname}", wt, "no such mesh", f"use: {', '.join(train.meshes)}")
-                elif isinstance(wt, bool) or not isinstance(wt, (int, float)) or wt < 0:
-                    v.add(f"objective.mesh_weights.{mname}", wt, "must be a number >= 0", "give a weight >= 0")
-                else:
-                    weights[mname] = float(wt)
-            if weights and sum(weights.values()) <= 0:
-                v.add("objective.mesh_weights", w, "all weights are zero", "give at least one positive weight")
-    elif ptype in PROBLEM_TYPES:  # an unknown type is already reported; do not pile consequences on it
-        for k in sorted(ob):
-            v.add(f"objective.{k}", ob[k], f"the {ptype} problem takes no objective settings (its objective is fixed)", "remove it")
-        if ptype == "lightest_shaft" and kind == "multipliers":
-            v.add("variables.kind", kind, "the lightest shaft needs geometry variables (mass depends on the geometry)", "use kind = \"geometry\"")
+    objective_settings = {}
+    if ptype is not None:  # an unknown type is already reported; do not pile consequences on it
+        objective_settings = ptype.parse_objective(v, ob, train, kind)
 
     # --- constraints
     known_c = {"shear_stress_max", "bending_stress_max", "frequency_margin_min", "dynamic_factor_max", "dynamic_force_max"}
@@ -377,12 +360,14 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
     dfo = v.qty(cons, "dynamic_force_max", "force", "constraints", required=False)
     if dfo is not None and dfo <= 0:
         v.add("constraints.dynamic_force_max", cons["dynamic_force_max"], "must be positive", "give a force > 0 N")
-    if ptype == "lightest_shaft" and dfm is None and dfo is None and "dynamic_factor_max" not in cons and "dynamic_force_max" not in cons:
-        v.add("constraints.dynamic_factor_max", "(missing)", "the lightest shaft needs a dynamic limit",
-              "add dynamic_factor_max = 1.3 or dynamic_force_max = \"2000 N\"")
-    if ptype == "frequency_placement" and "frequency_margin_min" in cons:
-        v.add("constraints.frequency_margin_min", cons["frequency_margin_min"], "the margin is the objective of frequency placement",
-              "remove it")
+    if ptype is not None:
+        v.problems += ptype.constraint_problems(cons, dfm is not None or dfo is not None)
+        if not ptype.uses_speeds:
+            for key in ("dynamic_factor_max", "dynamic_force_max"):
+                if key in cons:
+                    v.add(f"constraints.{key}", cons[key],
+                          f"the {ptype.name} problem has no operating speeds, so no dynamic response to limit",
+                          "remove it, or use a problem type with operating speeds (quiet_shaft, lightest_shaft)")
 
     # --- solver settings
     st = data.get("solver", {})
@@ -408,5 +393,5 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
               "give hb_order_max >= hb_order")
     if v.problems:
         raise ModelError(v.problems, source)
-    return DesignProblem(name, ptype, model, shaft, kind, variables, fixed, T_in, speeds, srange, harmonics, measure,
-                         weights, tau, sig, min_wall, fm, dfm, dfo, mat, solver, source, data, load_def)
+    return DesignProblem(name, ptype.name, model, shaft, kind, variables, fixed, T_in, speeds, srange, harmonics,
+                         objective_settings, tau, sig, min_wall, fm, dfm, dfo, mat, solver, source, data, load_def)

@@ -1,15 +1,34 @@
-"""The design space (normalised variables -> model parameter vector) and the static loads."""
+"""The design space (normalised variables -> model parameter vector), the shaft quantities of a
+design, and the static loads."""
 from __future__ import annotations
-
-import math
 
 import casadi as ca
 import numpy as np
 
+from . import shaft
 from .schema import DesignProblem
+
+SHAFT_PARAMETERS = ("d", "db", "L", "slat", "stor", "E", "G")  # the generated model's shaft parameters (prefix_<shaft>)
 
 
 class DesignSpace:
+    """The design variables of a problem and the model parameter vector they set.
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    prob : DesignProblem
+
+    Attributes
+    ----------
+    lb, ub : ndarray
+        Bounds of the design variables z (SI); the normalised variables are zeta = (z - lb) / (ub - lb).
+    p_base : ndarray
+        The parameter vector with the problem's fixed values and material.
+    z_nominal : ndarray
+        The model's own design (it may lie outside the bounds).
+    """
+
     def __init__(self, gm, prob: DesignProblem):
         self.gm, self.prob = gm, prob
         self.vars = prob.variables
@@ -26,14 +45,16 @@ class DesignSpace:
         self.p_base = p0
         self.density = prob.material.get("density", gm.train.shafts[sh].material.density)
         self.idx = [gm.index(x.param) for x in self.vars]
-        self.names = {k: gm.index(f"{k}_{sh}") for k in ("d", "db", "L", "slat", "stor", "E", "G")}
-        # nominal design of the model (clipped into the box for starts)
+        self.names = {k: gm.index(f"{k}_{sh}") for k in SHAFT_PARAMETERS}
         self.z_nominal = np.array([p0[i] for i in self.idx])
+        self.has_bore_variable = any(v.name == "bore" for v in self.vars)
 
     def z_of(self, zeta):
+        """Design variables (SI) of normalised ones."""
         return self.lb + (self.ub - self.lb) * zeta
 
     def zeta_of(self, z):
+        """Normalised design variables of SI ones."""
         return (np.asarray(z) - self.lb) / (self.ub - self.lb)
 
     def p_of(self, z):
@@ -48,19 +69,27 @@ class DesignSpace:
         return p
 
     def geometry(self, p):
+        """(d, d_b, L) of parameter vector p (m)."""
         g = lambda k: p[self.names[k]]
         return g("d"), g("db"), g("L")
 
-    def mass(self, p):
+    def shaft_quantities(self, p, shaft_torque: float, bending_load: float) -> dict:
+        """mass (kg), shear_stress and bending_stress (Pa; torque `shaft_torque` N*m, cantilever tip load
+        `bending_load` N) and wall (m) of the shaft at p (numeric or symbolic): ``shaft``'s formulas."""
         d, db, L = self.geometry(p)
-        return self.density * math.pi * (d**2 - db**2) / 4.0 * L
+        return {"mass": shaft.mass(self.density, d, db, L), "shear_stress": shaft.shear_stress(shaft_torque, d, db),
+                "bending_stress": shaft.bending_stress(bending_load * L, d, db), "wall": shaft.wall(d, db)}
 
-    def stiffness(self, p):
+    def mass(self, p) -> float:
+        """Shaft mass at p (kg)."""
         d, db, L = self.geometry(p)
-        I = math.pi * (d**4 - db**4) / 64.0
-        ks = p[self.names["slat"]] * 3.0 * p[self.names["E"]] * I / L**3
-        kt = p[self.names["stor"]] * p[self.names["G"]] * 2.0 * I / L
-        return ks, kt
+        return shaft.mass(self.density, d, db, L)
+
+    def stiffness(self, p) -> tuple[float, float]:
+        """(K_s N/m, K_t N*m/rad) of the shaft at p, multipliers included."""
+        d, db, L = self.geometry(p)
+        return (shaft.lateral_stiffness(p[self.names["E"]], d, db, L, p[self.names["slat"]]),
+                shaft.torsional_stiffness(p[self.names["G"]], d, db, L, p[self.names["stor"]]))
 
 
 def static_loads(gm, input_torque: float) -> dict:

@@ -12,7 +12,7 @@ input-mesh force is W).  Peaks and minima are refined on the trigonometric inter
 the periodic samples.
 
 Verification rule: each dynamic constraint must hold for the time-integration value plus
-its error estimate, within 1e-6 relative (``REL_SLACK``).  A design that fails is not reported as feasible: it is re-solved,
+its error estimate, within 1e-6 of its scale (``terms.REL_SLACK``).  A design that fails is not reported as feasible: it is re-solved,
 with more harmonics when the HB error estimate at the optimum exceeds the tolerance, else
 with the failing limits tightened by the measured HB-to-time-integration gap, until it
 passes or ``solver.verify_attempts`` re-solves are spent (then ``verified`` is False and
@@ -31,10 +31,9 @@ from ..errors import SolverError
 from ..steady_state import periodic_steady_state
 from .harmonic_balance import refine_extremum
 from .hb_order import adapt_hb_order, hb_error_estimate
-from .model import DesignModel
+from .model import RESPONSE_QUANTITIES, DesignModel
 from .multistart import DesignResult
-
-REL_SLACK = 1e-6  # a limit counts as met within this relative slack (the NLP's own feasibility is ~1e-8 of the scaled limit)
+from .terms import REL_SLACK, Quantities
 
 
 def _period_extrema(f: np.ndarray, T: float) -> dict:
@@ -92,70 +91,48 @@ def time_integration_metrics(dm: DesignModel, zeta, refinements=(1, 2), backend:
 
 
 def verify_design(dm: DesignModel, zeta, hb_objective: float | None = None) -> dict:
-    """Constraint values and objective of one design measured independently of the NLP, and the verdict."""
-    prob = dm.prob
-    mass, tau, sig = dm.eval_geometry(zeta)
-    cons = {"shear_stress_max": {"value": tau, "limit": prob.shear_stress_max, "error": 0.0, "unit": "Pa",
-                                 "method": "closed form"},
-            "bending_stress_max": {"value": sig, "limit": prob.bending_stress_max, "error": 0.0, "unit": "Pa",
-                                   "method": "closed form"}}
-    if prob.min_wall is not None and any(v.name == "bore" for v in dm.space.vars):
-        d, db, _ = dm.space.geometry(dm.p_of_zeta(zeta))
-        cons["min_wall_thickness"] = {"value": -(d - db) / 2, "limit": -prob.min_wall, "error": 0.0, "unit": "m (negated wall)",
-                                      "method": "closed form"}
+    """Constraint values and objective of one design measured independently of the NLP, and the verdict.
+
+    The problem's own definitions (``terms``) on quantities measured independently: the closed-form
+    shaft quantities, the frequency margins by LAPACK eigh, the dynamic response by time integration
+    (with its discretisation error, mapped through the linear dynamic constraints).
+    """
+    q = Quantities(dm.eval_shaft(zeta), None, None, dm.W)
+    cons = {}
     out = {"constraints": cons}
     if dm.needs_eig:
-        from ..modal import generalized_eig
-
-        K, M = dm.f_KM(zeta)
-        lam, _ = generalized_eig(np.array(K), np.array(M))
-        f = np.sqrt(np.clip(lam[dm.eig_modes], 0, None)) / (2 * np.pi)
-        margin = float(dm.margins_from_freqs(f).min())
+        f = dm.eig.frequencies_eigh(*dm.f_KM(zeta))
+        q.margins = dm.eig.margins(f).ravel()
         out["frequencies_Hz_eigh"] = f.tolist()
-        if prob.frequency_margin_min is not None:
-            cons["frequency_margin_min"] = {"value": -margin, "limit": -prob.frequency_margin_min, "error": 0.0, "unit": "1",
-                                            "method": "LAPACK eigh"}
-        if prob.type == "frequency_placement":
-            out["objective"] = margin
-            out["objective_method"] = "LAPACK eigh of K_mean, M"
     if dm.needs_hb:
         ti = time_integration_metrics(dm, zeta)
         out["time_integration"] = ti
-        worst = {}
-        for i, row in enumerate(ti["speeds"]):
-            for j, m in enumerate(dm.mesh_names):
-                q = row["meshes"][m]
-                e = q["error"].get("peak", 0.0)
-                if prob.type == "lightest_shaft" and prob.dynamic_factor_max is not None:
-                    worst.setdefault("dynamic_factor_max", []).append(
-                        (q["dynamic_factor"], prob.dynamic_factor_max, e / dm.W[j], i, j))
-                if prob.type == "lightest_shaft" and prob.dynamic_force_max is not None:
-                    worst.setdefault("dynamic_force_max", []).append((q["peak"], prob.dynamic_force_max, e, i, j))
-        for k, items in worst.items():
-            val, lim, err, i, j = max(items, key=lambda it: (it[0] + it[2]) / it[1])
-            cons[k] = {"value": val, "limit": lim, "error": err, "unit": "1" if k == "dynamic_factor_max" else "N",
-                       "method": "time integration", "speed_rad_s": float(prob.speeds[i]), "mesh": dm.mesh_names[j],
-                       "per_speed_mesh": [{"speed_rad_s": float(prob.speeds[it[3]]), "mesh": dm.mesh_names[it[4]],
-                                           "speed_index": it[3], "mesh_index": it[4], "value": it[0], "error": it[2]}
+        q.mesh = [[row["meshes"][m] for m in dm.mesh_names] for row in ti["speeds"]]
+    for c in dm.constraints:
+        if not c.per_mesh:
+            cons[c.key] = {"value": float(c.value(q)), "limit": c.limit, "error": 0.0, "unit": c.unit, "method": c.method}
+            continue
+        items = []
+        for i, row in enumerate(q.mesh):
+            for j, r in enumerate(row):
+                err = {k: r["error"].get(k, 0.0) for k in RESPONSE_QUANTITIES}
+                items.append((c.mesh_value(r, dm.W[j]), abs(c.mesh_value(err, dm.W[j])), i, j))
+        val, err, i, j = max(items, key=lambda it: c.violation(it[0] + it[1]))
+        cons[c.key] = {"value": val, "limit": c.limit, "error": err, "unit": c.unit, "method": c.method,
+                       "speed_rad_s": float(dm.prob.speeds[i]), "mesh": dm.mesh_names[j],
+                       "per_speed_mesh": [{"speed_rad_s": float(dm.prob.speeds[it[2]]), "mesh": dm.mesh_names[it[3]],
+                                           "speed_index": it[2], "mesh_index": it[3], "value": it[0], "error": it[1]}
                                           for it in items]}
-        if prob.type == "lightest_shaft":
-            out["objective"] = mass
-            out["objective_method"] = "closed form (mass)"
-        else:
-            tot = 0.0
-            for row in ti["speeds"]:
-                for j, m in enumerate(dm.mesh_names):
-                    q = row["meshes"][m]
-                    val = q["rms"] if prob.measure == "rms" else q["peak"] - q["min"]
-                    tot += prob.mesh_weights.get(m, 0.0) * val / dm.W[j]
-            out["objective"] = tot / len(ti["speeds"])
-            out["objective_method"] = "time integration"
-            if hb_objective is not None:
-                out["objective_relative_difference_to_nlp"] = (hb_objective - out["objective"]) / abs(out["objective"])
+    out["objective"] = float(dm.objective.value(q))
+    out["objective_method"] = dm.objective.method
+    if dm.objective.reads == "mesh" and hb_objective is not None:
+        out["objective_relative_difference_to_nlp"] = (hb_objective - out["objective"]) / abs(out["objective"])
+    if dm.needs_hb:
         out["contact_loss"] = [{"speed_rad_s": r["speed_rad_s"], "mesh": m, "min_N": r["meshes"][m]["min"]}
                                for r in ti["speeds"] for m in dm.mesh_names if r["meshes"][m]["contact_loss"]]
-    for c in cons.values():
-        c["satisfied"] = bool(c["value"] + c["error"] <= c["limit"] + REL_SLACK * abs(c["limit"]))
+    by_key = {c.key: c for c in dm.constraints}
+    for k, c in cons.items():
+        c["satisfied"] = by_key[k].satisfied(c["value"], c["error"])
     out["violated"] = [k for k, c in cons.items() if not c["satisfied"]]
     out["verified"] = not out["violated"]
     return out
@@ -175,7 +152,7 @@ def verify_and_resolve(res: DesignResult, progress=None, ipopt_options=None) -> 
         ver["attempt"] = attempt + 1
         res.verification = ver
         if dm.needs_hb:
-            ks = ver["constraints"].get("dynamic_factor_max") or ver["constraints"].get("dynamic_force_max")
+            ks = next((c for c in ver["constraints"].values() if "per_speed_mesh" in c), None)
             say("time-integration check: " + (f"{ks['method']} max {ks['value']:.6g} (+- {ks['error']:.1e}) vs limit "
                                               f"{ks['limit']:g} at {ks['speed_rad_s']:g} rad/s, " if ks else "")
                 + f"objective {ver['objective']:.6g} ({ver['objective_method']}; {ver['time_integration']['wall_time_s']:.1f} s): "
@@ -204,13 +181,14 @@ def verify_and_resolve(res: DesignResult, progress=None, ipopt_options=None) -> 
             new.hb_history = res.hb_history + hist
         else:  # tighten the violated dynamic limits by the measured HB-to-time-integration gap
             hb = dm.response_metrics(res.zeta)
+            by_key = {c.key: c for c in dm.constraints}
             for k in ver["violated"]:
                 c = ver["constraints"][k]
                 if "per_speed_mesh" not in c:
                     continue  # a closed-form constraint cannot be violated at an NLP optimum beyond its tolerance
                 for it in c["per_speed_mesh"]:
                     i, j = it["speed_index"], it["mesh_index"]
-                    hb_val = hb[i][j]["dynamic_factor"] if k == "dynamic_factor_max" else hb[i][j]["peak"]
+                    hb_val = by_key[k].mesh_value(hb[i][j], dm.W[j])
                     gap = it["value"] + it["error"] - hb_val  # > 0: the time integration sees more than the HB
                     need = (c["limit"] - gap) * (1 - 0.1 * REL_SLACK)
                     dm.limit_scale[i, j] = min(dm.limit_scale[i, j], need / c["limit"])
