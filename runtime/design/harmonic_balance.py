@@ -28,6 +28,7 @@ def _fft_coeffs(vals: np.ndarray, tol_rel=1e-11):
 
 @dataclass
 class SpeedData:
+    """Fourier structure of the model at one operating speed (harmonics S of the state, SF of the mesh forces)."""
     w: float
     w0: float
     Tc: float
@@ -351,6 +352,7 @@ class HarmonicBalance:
         return np.array(cols).T
 
     def rms_weights(self, i):
+        """Weights w with RMS^2 = w . F^2 over the force-harmonic vector at speed i (Parseval)."""
         sd = self.data[i]
         wts = []
         for m in sd.SF:

@@ -114,6 +114,7 @@ class DesignModel:
         return self.prob.load_definition is LoadBasis.MEAN
 
     def p_of_zeta(self, zeta) -> np.ndarray:
+        """The parameter vector of normalised design variables zeta."""
         return self.space.p_of(self.space.z_of(np.asarray(zeta, float)))
 
     def static_wind_up(self, zeta) -> float:

@@ -16,6 +16,7 @@ from .schema import DesignProblem
 
 @dataclass
 class StartResult:
+    """One Ipopt start: where it began, where it ended, its status, iterations and history."""
     start_zeta: np.ndarray
     zeta: np.ndarray | None
     objective: float | None
@@ -31,6 +32,7 @@ class StartResult:
 
 @dataclass
 class DesignResult:
+    """The reported optimum of a problem, the starts that led to it, its checks (KKT, harmonic order, independent check)."""
     problem: DesignProblem
     model: DesignModel
     zeta: np.ndarray
@@ -58,6 +60,7 @@ class DesignResult:
         return self.model.space.p_of(self.z)
 
     def design_dict(self):
+        """The optimal design variables {name: SI value}."""
         return {v.name: float(self.z[k]) for k, v in enumerate(self.problem.variables)}
 
 
@@ -137,6 +140,9 @@ def _solve_once(nlp: NLP, x0, pv, lam_x0=None, lam_g0=None, warm=False):
 
 
 def run_start(dm: DesignModel, nlp: NLP, zeta0, warm=None) -> tuple[StartResult, dict | None]:
+    """Solve the NLP from zeta0 (or warm from an earlier solution), with exchange rounds until the dense-time
+    peaks are covered by the candidate-time slots.  Returns the start's result and its primal/dual solution
+    (None when it failed)."""
     t0 = time.perf_counter()
     x0, pv = _initial_x(dm, nlp, zeta0)
     lx = lg = None

@@ -50,6 +50,7 @@ class _Recorder(ca.Callback):
 
 @dataclass
 class NLP:
+    """An assembled design NLP: symbols, bounds, row labels, the variable and parameter layouts and its Ipopt solvers."""
     x: ca.SX
     p: ca.SX
     f: ca.SX

@@ -35,6 +35,7 @@ def design_summary(dm: DesignModel, zeta) -> dict:
 
 
 def result_json(res: DesignResult, verification: dict | None = None) -> dict:
+    """The JSON result of ``geardyn optimize`` (`verification`: the dense grid check, arrays dropped)."""
     dm = res.model
     nominal_zeta = dm.space.zeta_of(dm.space.z_nominal)
     inside = bool(np.all((nominal_zeta >= -1e-12) & (nominal_zeta <= 1 + 1e-12)))
@@ -64,6 +65,7 @@ def result_json(res: DesignResult, verification: dict | None = None) -> dict:
 
 
 def table_md(data: dict) -> str:
+    """The Markdown report (``design.md`` and the terminal) of a :func:`result_json` dict."""
     o, n = data["optimal"], data["nominal"]
     rows = [("diameter", "mm", "diameter_mm"), ("bore", "mm", "bore_mm"), ("length", "mm", "length_mm"),
             ("lateral multiplier", "1", "lateral_multiplier"), ("torsional multiplier", "1", "torsional_multiplier"),

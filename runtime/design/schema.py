@@ -20,6 +20,7 @@ _TOP_KEYS = {"problem", "load", "material", "variables", "operating", "objective
 # ==========================================================================
 @dataclass(frozen=True)
 class Variable:
+    """One bounded design variable: its problem-file name, the generated parameter it sets, bounds (SI) and display unit."""
     name: str  # diameter | length | bore | lateral_multiplier | torsional_multiplier
     param: str  # generated parameter name
     lower: float  # SI

@@ -14,7 +14,8 @@ A constraint is ``value <= limit``; its value is the largest over a family of me
 modes and bands of a margin; the speeds, meshes and times of a peak).  The NLP constrains every
 member, ``(member - limit) / scale <= 0``; the grid's relative violation is
 ``(value - limit) / scale``; the independent check passes when
-``value + error <= limit + REL_SLACK * scale``.  One ``scale`` serves all three.
+``value + error <= limit + REL_SLACK * scale``.  One ``scale`` serves all three: the limit for a
+stress or a force, 1 for the dimensionless dynamic factor and frequency margin, t_min / 2 for the wall.
 """
 from __future__ import annotations
 
@@ -168,13 +169,15 @@ class FrequencyMargin(Constraint):
 
 
 class DynamicFactor(Constraint):
-    """Dynamic factor max_t F_j(t) / W_j at every operating speed and mesh below the limit (scale: the limit)."""
+    """Dynamic factor max_t F_j(t) / W_j at every operating speed and mesh below the limit.
+
+    K_v is dimensionless and compared in its own units (scale 1), like the frequency margin."""
 
     key, field, unit, method, reads = "dynamic_factor_max", "constraints.dynamic_factor_max", "1", "time integration", "mesh"
     per_mesh, quantities = True, ("peak",)
 
     def __init__(self, limit: float):
-        super().__init__(limit, limit)
+        super().__init__(limit, 1.0)
 
     def mesh_value(self, r, W):
         return r["peak"] / W
