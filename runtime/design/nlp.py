@@ -211,10 +211,17 @@ def _hb_block(b: NLPBuilder, dm: DesignModel, zeta) -> list[list]:
 
 
 def _add_members(b: NLPBuilder, c, members, limit=None) -> None:
-    """Every member of constraint c as a row (member - limit) / scale <= 0."""
-    lim = c.limit if limit is None else limit
+    """Every member of constraint c as an NLP row: member / scale <= limit / scale; with a symbolic limit
+    (the tightened dynamic ones) (member - limit) / scale <= 0; a ``minimum`` constraint in the problem
+    file's orientation, (limit - member) / scale >= 0.  (The same constraint each time; these are the rows
+    Ipopt has been given since issue 4, so its iterates are unchanged.)"""
     for v in members:
-        b.addg((v - lim) / c.scale, -np.inf, 0.0, c.key)
+        if limit is not None:
+            b.addg((v - limit) / c.scale, -np.inf, 0.0, c.key)
+        elif c.minimum:
+            b.addg(-(v - c.limit) / c.scale, 0.0, np.inf, c.key)
+        else:
+            b.addg(v / c.scale, -np.inf, c.limit / c.scale, c.key)
 
 
 def build_nlp(dm: DesignModel, ipopt_options: dict | None = None) -> NLP:

@@ -100,9 +100,27 @@ class _V:
         return float(x)
 
 
-_GEOM = {"diameter": ("d", "length", "mm", 1e-3), "length": ("L", "length", "mm", 1e-3),
-         "bore": ("db", "length", "mm", 1e-3)}
-_MULT = {"lateral_multiplier": ("slat", "1", 1.0), "torsional_multiplier": ("stor", "1", 1.0)}
+@dataclass(frozen=True)
+class VariableKind:
+    """A kind of design variables (``variables.kind``): the keys it takes and how their values read.
+
+    entries: key -> (generated parameter prefix, display unit, display scale).  geometric: the values are
+    lengths with units (a fixed value may be given as a length string; bounds above 1 m are refused; the
+    bore/diameter sense of the box is checked); otherwise they are plain numbers.
+    """
+
+    name: str
+    entries: dict
+    geometric: bool
+    example: str
+
+
+VARIABLE_KINDS = {
+    "geometry": VariableKind("geometry", {"diameter": ("d", "mm", 1e-3), "length": ("L", "mm", 1e-3), "bore": ("db", "mm", 1e-3)},
+                             True, '{ lower = "20 mm", upper = "40 mm" }'),
+    "multipliers": VariableKind("multipliers", {"lateral_multiplier": ("slat", "1", 1.0), "torsional_multiplier": ("stor", "1", 1.0)},
+                                False, "{ lower = 0.5, upper = 2.0 }"),
+}
 
 
 def load_problem(path, model_override: str | None = None) -> DesignProblem:
@@ -225,12 +243,13 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
     # --- variables
     vt = data.get("variables", {})
     kind = vt.get("kind")
+    vk = VARIABLE_KINDS.get(kind) if isinstance(kind, str) else None
     variables, fixed = [], {}
-    if kind not in ("geometry", "multipliers"):
+    if vk is None:
         v.add("variables.kind", kind if kind is not None else "(missing)", "unknown design-variable kind",
-              "use kind = \"geometry\" (diameter, length, bore) or \"multipliers\" (lateral_multiplier, torsional_multiplier)")
+              "use kind = " + " or ".join(f"\"{k.name}\" ({', '.join(k.entries)})" for k in VARIABLE_KINDS.values()))
     else:
-        table = _GEOM if kind == "geometry" else _MULT
+        table = vk.entries
         for k in sorted(set(vt) - set(table) - {"kind", "min_wall_thickness"}):
             v.add(f"variables.{k}", vt[k], f"not a {kind} design variable", f"use: {', '.join(table)}")
         for key, spec in table.items():
@@ -240,7 +259,7 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
             param = f"{prefix}_{shaft}" if shaft else prefix
             ent = vt[key]
             where = f"variables.{key}"
-            if kind == "geometry" and isinstance(ent, str):
+            if vk.geometric and isinstance(ent, str):
                 val = v.qty(vt, key, "length", "variables")
                 if val is not None:
                     if val < 0 or (key != "bore" and val == 0):
@@ -249,10 +268,10 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
                         fixed[param] = val
                 continue
             if not isinstance(ent, dict) or set(ent) != {"lower", "upper"}:
-                v.add(where, ent, "must be a table { lower = ..., upper = ... }" + (" or a fixed length string" if kind == "geometry" else ""),
-                      f"write {key} = " + ('{ lower = "20 mm", upper = "40 mm" }' if kind == "geometry" else "{ lower = 0.5, upper = 2.0 }"))
+                v.add(where, ent, "must be a table { lower = ..., upper = ... }" + (" or a fixed length string" if vk.geometric else ""),
+                      f"write {key} = {vk.example}")
                 continue
-            if kind == "geometry":
+            if vk.geometric:
                 lo = v.qty(ent, "lower", "length", where)
                 hi = v.qty(ent, "upper", "length", where)
             else:
@@ -269,12 +288,12 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
                 v.add(where, f"lower {ent['lower']}, upper {ent['upper']}", "bounds are inverted or empty (upper <= lower)",
                       "make upper > lower, or give a fixed value")
                 bad = True
-            if kind == "geometry" and hi > 1.0:
+            if vk.geometric and hi > 1.0:
                 v.add(f"{where}.upper", ent["upper"], "outside physical sense for a gear shaft (> 1 m)", "give the bound in mm, e.g. \"60 mm\"")
                 bad = True
             if not bad:
-                variables.append(Variable(key, param, lo, hi, spec[-2] if kind == "geometry" else "1", spec[-1]))
-        if not variables and kind in ("geometry", "multipliers"):
+                variables.append(Variable(key, param, lo, hi, spec[1], spec[2]))
+        if not variables:
             v.add("variables", "(none)", "no design variable has bounds", "give at least one variable as { lower = ..., upper = ... }")
     min_wall = None
     if "min_wall_thickness" in vt:
@@ -283,7 +302,7 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
         v.add("variables.min_wall_thickness", "(missing)", "a variable bore needs a minimum wall thickness",
               "add min_wall_thickness = \"2 mm\" to [variables]")
     # geometric sense of the box
-    if sh is not None and kind == "geometry":
+    if sh is not None and vk is not None and vk.geometric:
         rng = {x.name: (x.lower, x.upper) for x in variables}
         d_rng = rng.get("diameter", (fixed.get(f"d_{shaft}", sh.diameter),) * 2)
         b_rng = rng.get("bore", (fixed.get(f"db_{shaft}", sh.bore),) * 2)
@@ -345,7 +364,7 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
     ob = data.get("objective", {})
     objective_settings = {}
     if ptype is not None:  # an unknown type is already reported; do not pile consequences on it
-        objective_settings = ptype.parse_objective(v, ob, train, kind)
+        objective_settings = ptype.parse_objective(v, ob, train, vk)
 
     # --- constraints
     known_c = {"shear_stress_max", "bending_stress_max", "frequency_margin_min", "dynamic_factor_max", "dynamic_force_max"}
@@ -368,7 +387,8 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
                 if key in cons:
                     v.add(f"constraints.{key}", cons[key],
                           f"the {ptype.name} problem has no operating speeds, so no dynamic response to limit",
-                          "remove it, or use a problem type with operating speeds (quiet_shaft, lightest_shaft)")
+                          "remove it, or use a problem type with operating speeds ("
+                          + ", ".join(n for n, t in PROBLEM_TYPES.items() if t.uses_speeds) + ")")
 
     # --- solver settings
     st = data.get("solver", {})

@@ -10,10 +10,11 @@ produced them.  Three evaluators fill them in:
   batched ``eigvalsh``;
 * the independent check (``verify``): time integration of the generated ``xdot``, LAPACK ``eigh``.
 
-A constraint is ``value <= limit``; its value is the largest over a family of members (the
-modes and bands of a margin; the speeds, meshes and times of a peak).  The NLP constrains every
-member, ``(member - limit) / scale <= 0``; the grid's relative violation is
-``(value - limit) / scale``; the independent check passes when
+A constraint is ``value <= limit`` (a minimum of the problem file is written for the negated
+quantity); its value is the largest over a family of members (the modes and bands of a margin;
+the speeds, meshes and times of a peak).  The NLP constrains every member,
+``member / scale <= limit / scale`` (a minimum in its own orientation); the grid's relative
+violation is ``(value - limit) / scale``; the independent check passes when
 ``value + error <= limit + REL_SLACK * scale``.  One ``scale`` serves all three: the limit for a
 stress or a force, 1 for the dimensionless dynamic factor and frequency margin, t_min / 2 for the wall.
 """
@@ -69,6 +70,7 @@ class Constraint:
     quantities: ClassVar[tuple[str, ...]] = ()  # mesh response quantities read (per_mesh)
     guards_response: ClassVar[bool] = False  # when violated the dynamic response is undefined (not evaluated)
     smallest_at_corner: ClassVar[bool] = False  # smallest at the box corner of largest d, smallest bore and L
+    minimum: ClassVar[bool] = False  # the problem file states a minimum (value = the negated quantity)
     corner_fix: ClassVar[str] = ""
 
     def __init__(self, limit: float, scale: float):
@@ -146,7 +148,7 @@ class WallThickness(Constraint):
     """
 
     key, field, unit = "min_wall_thickness", "variables.min_wall_thickness", "m (negated wall)"
-    guards_response = True
+    guards_response = minimum = True
 
     def __init__(self, min_wall: float):
         super().__init__(-min_wall, min_wall / 2)
@@ -160,6 +162,7 @@ class FrequencyMargin(Constraint):
     the minimum: -margin <= -margin_min over every (mode, band) pair (dimensionless, scale 1)."""
 
     key, field, unit, method, reads = "frequency_margin_min", "constraints.frequency_margin_min", "1", "LAPACK eigh", "margins"
+    minimum = True
 
     def __init__(self, margin_min: float):
         super().__init__(-margin_min, 1.0)

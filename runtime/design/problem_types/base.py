@@ -25,8 +25,10 @@ class ProblemType:
     uses_speeds: ClassVar[bool] = False
     needs_speed_range: ClassVar[bool] = False
 
-    def parse_objective(self, v, table: dict, train, kind: str | None) -> dict:
+    def parse_objective(self, v, table: dict, train, kind) -> dict:
         """Validate the ``[objective]`` table (problems added to the validator `v`); returns the settings.
+
+        kind: the ``schema.VariableKind`` of the variables (None when unknown: already reported).
 
         The default: the objective is fixed, and every setting is refused.
         """

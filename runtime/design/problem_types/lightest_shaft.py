@@ -26,8 +26,8 @@ class LightestShaft(ProblemType):
 
     def parse_objective(self, v, table, train, kind):
         out = super().parse_objective(v, table, train, kind)
-        if kind == "multipliers":
-            v.add("variables.kind", kind, "the lightest shaft needs geometry variables (mass depends on the geometry)",
+        if kind is not None and not kind.geometric:
+            v.add("variables.kind", kind.name, "the lightest shaft needs geometry variables (mass depends on the geometry)",
                   "use kind = \"geometry\"")
         return out
 
