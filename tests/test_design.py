@@ -466,9 +466,10 @@ def test_nlp_grid_and_check_evaluate_one_definition(gm, name):
     g = np.array(g).ravel()
     _, _, per = D.grid_evaluate(dm, zeta[None, :])
     labels = np.array(nlp.labels)
+    excess = np.where(np.isfinite(nlp.ubg), g - nlp.ubg, nlp.lbg - g)  # > 0: the row is violated by that much
     assert [c.key for c in dm.constraints] == list(per)
     for c in dm.constraints:
-        rows = g[labels == c.key]
+        rows = excess[labels == c.key]
         assert rows.size >= 1
         assert rows.max() == pytest.approx(per[c.key][0], rel=1e-7, abs=1e-9), c.key
     obj = dm.objective_value(zeta)
