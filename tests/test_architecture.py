@@ -26,9 +26,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # package -> folder (pyproject.toml [tool.setuptools] package-dir)
 PACKAGES = {"geardyn": ROOT / "geardyn", "geardyn.derive": ROOT / "derive", "geardyn.runtime": ROOT / "runtime"}
 
-# cycles on main when this test was written (issue 11): design removes this one (numerics removed dynamics <-> steady_state)
-KNOWN_CYCLES = [
-    {"geardyn.runtime.design", "geardyn.runtime.design_verify"},
+# cycles on main when this test was written (issue 11): both are gone (numerics: dynamics <-> steady_state;
+# design: design <-> design_verify); a new one fails
+KNOWN_CYCLES: list[set[str]] = [
 ]
 
 

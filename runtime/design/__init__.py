@@ -62,7 +62,14 @@ from .grid import check_feasibility, grid_evaluate, verify_grid
 from .harmonic_balance import HarmonicBalance, SpeedData, _combos, refine_extremum
 from .hb_order import adapt_hb_order, estimated_quantities, hb_error_estimate
 from .model import DesignModel
-from .multistart import DesignResult, StartResult, _initial_x, run_start, solve_problem
+from .multistart import (
+    DesignResult,
+    StartResult,
+    _initial_x,
+    run_start,
+    solve_problem,
+    verify_and_resolve,
+)
 from .nlp import NLP, build_nlp, derivative_check, kkt_check
 from .problem_types import MEASURES, PROBLEM_TYPES, ProblemType, problem_type
 from .report import (
@@ -77,7 +84,7 @@ from .schema import DesignProblem, Variable, load_problem, problem_from_dict
 from .shaft import bending_stress, shear_stress
 from .space import DesignSpace, static_loads
 from .terms import Constraint, Objective, Quantities, problem_constraints
-from .verify import time_integration_metrics, verify_and_resolve, verify_design
+from .verify import time_integration_metrics, verify_design
 
 __all__ = [
     "MEASURES",

@@ -2,7 +2,8 @@
 and the grids stay within the memory and time limits, refused before any solve."""
 from __future__ import annotations
 
-from ..errors import ModelError, Problem
+from geardyn.core.errors import ModelError, Problem
+
 from ..limits import check_budget, check_size
 
 _SOLVER_DEFAULTS = {  # numerical settings, not physical values (documented in docs/design.md)

@@ -5,7 +5,8 @@ import time
 
 import numpy as np
 
-from ..errors import ModelError, Problem
+from geardyn.core.errors import ModelError, Problem
+
 from .budget import check_verify_points
 from .model import DesignModel
 

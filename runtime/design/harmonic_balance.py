@@ -7,7 +7,8 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ..errors import ModelError, Problem
+from geardyn.core.errors import ModelError, Problem
+
 from .space import DesignSpace
 
 

@@ -1,4 +1,5 @@
-"""Start points, multistart Ipopt with the exchange method, the adaptive harmonic order at the optimum."""
+"""Start points, multistart Ipopt with the exchange method, the adaptive harmonic order at the optimum, and
+the re-solves of an optimum that fails the independent check (``verify``)."""
 from __future__ import annotations
 
 import time
@@ -6,12 +7,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ModelError, Problem, SolverError
+from geardyn.core.errors import ModelError, Problem, SolverError
+
 from .grid import _grid, check_feasibility, grid_evaluate
 from .hb_order import adapt_hb_order, hb_error_estimate
 from .model import DesignModel
 from .nlp import NLP, build_nlp, kkt_check
 from .schema import DesignProblem
+from .terms import REL_SLACK
+from .verify import verify_design
 
 
 @dataclass
@@ -237,7 +241,7 @@ def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResul
     ----------
     verify : bool
         Verify the optimum with an evaluator independent of the NLP's (time integration of the
-        generated xdot, ``design_verify.verify_and_resolve``): re-solve with more harmonics or
+        generated xdot, :func:`verify_and_resolve`): re-solve with more harmonics or
         tightened limits until it passes, or return it with ``verification["verified"]`` False.
     start_zetas : list of arrays, optional
         Start points instead of the prescreen's picks.
@@ -331,8 +335,6 @@ def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResul
         if res.hb_estimate is None:
             res.hb_estimate = hb_error_estimate(res.model, [res.zeta])
     if verify:
-        from .verify import verify_and_resolve
-
         res = verify_and_resolve(res, progress=say, ipopt_options=ipopt_options)
         res.wall_time_s = time.perf_counter() - t0
     return res
@@ -366,3 +368,73 @@ def _refine_order(res: DesignResult, say, ipopt_options=None) -> DesignResult:
         res.starts = prev.starts + res.starts
         res.best_start = len(prev.starts) + res.best_start
         res.hb_history = hist
+
+
+def verify_and_resolve(res: DesignResult, progress=None, ipopt_options=None) -> DesignResult:
+    """Verify res; re-solve (more harmonics, or tightened limits) until verified or the attempts are spent."""
+    say = progress or (lambda msg: None)
+    attempts = []
+    tol = res.problem.solver["hb_tol"]
+    for attempt in range(res.problem.solver["verify_attempts"] + 1):
+        dm = res.model
+        ver = verify_design(dm, res.zeta, res.objective)
+        ver["harmonic_order"] = dm.hb_order if dm.needs_hb else None
+        ver["attempt"] = attempt + 1
+        res.verification = ver
+        if dm.needs_hb:
+            ks = next((c for c in ver["constraints"].values() if "per_speed_mesh" in c), None)
+            say("time-integration check: " + (f"{ks['method']} max {ks['value']:.6g} (+- {ks['error']:.1e}) vs limit "
+                                              f"{ks['limit']:g} at {ks['speed_rad_s']:g} rad/s, " if ks else "")
+                + f"objective {ver['objective']:.6g} ({ver['objective_method']}; {ver['time_integration']['wall_time_s']:.1f} s): "
+                + ("verified" if ver["verified"] else f"VIOLATED: {', '.join(ver['violated'])}"))
+        if ver["verified"]:
+            ver["status"] = "verified by an independent evaluator"
+            res.attempts = attempts
+            return res
+        if attempt == res.problem.solver["verify_attempts"]:
+            break
+        est = res.hb_estimate or hb_error_estimate(dm, [res.zeta])
+        attempts.append({"design": res.design_dict(), "objective": res.objective, "harmonic_order": dm.hb_order,
+                         "hb_error_estimate": est["error_estimate"], "violated": ver["violated"],
+                         "constraints": {k: ver["constraints"][k] for k in ver["violated"]}})
+        if est["error_estimate"] > tol and dm.hb_order + 2 <= res.problem.solver["hb_order_max"]:
+            new_dm, hist = adapt_hb_order(dm, [res.zeta], say)
+            attempts[-1]["action"] = f"harmonic order {dm.hb_order} -> {new_dm.hb_order}"
+            say(f"re-solving with {attempts[-1]['action']}")
+            new_dm.limit_scale = dm.limit_scale.copy()
+            try:
+                new = solve_problem(res.problem, dm.gm, progress, ipopt_options=ipopt_options, dm=new_dm, verify=False,
+                                    start_zetas=[res.zeta], prescreen=res.prescreen, adapt_order=False)
+            except SolverError as exc:
+                attempts[-1]["result"] = f"re-solve failed: {exc}"
+                break
+            new.hb_history = res.hb_history + hist
+        else:  # tighten the violated dynamic limits by the measured HB-to-time-integration gap
+            hb = dm.response_metrics(res.zeta)
+            by_key = {c.key: c for c in dm.constraints}
+            for k in ver["violated"]:
+                c = ver["constraints"][k]
+                if "per_speed_mesh" not in c:
+                    continue  # a closed-form constraint cannot be violated at an NLP optimum beyond its tolerance
+                for it in c["per_speed_mesh"]:
+                    i, j = it["speed_index"], it["mesh_index"]
+                    hb_val = by_key[k].mesh_value(hb[i][j], dm.W[j])
+                    gap = it["value"] + it["error"] - hb_val  # > 0: the time integration sees more than the HB
+                    need = (c["limit"] - gap) * (1 - 0.1 * REL_SLACK)
+                    dm.limit_scale[i, j] = min(dm.limit_scale[i, j], need / c["limit"])
+            attempts[-1]["action"] = "dynamic limits tightened to " + ", ".join(
+                f"{s_:.6f}" for s_ in dm.limit_scale.ravel()) + " x the limit (per speed and mesh)"
+            say(f"re-solving with {attempts[-1]['action']}")
+            try:
+                new = solve_problem(res.problem, dm.gm, progress, warm=res, ipopt_options=ipopt_options, dm=dm, verify=False,
+                                    start_zetas=[], prescreen=res.prescreen, adapt_order=False)
+            except SolverError as exc:
+                attempts[-1]["result"] = f"re-solve failed: {exc}"
+                break
+        new.starts = res.starts + new.starts  # every Ipopt run that led here
+        new.best_start += len(res.starts)
+        res = new
+    res.attempts = attempts
+    res.verification["status"] = (f"NOT verified after {len(attempts)} re-solve(s): {', '.join(res.verification['violated'])} "
+                                  "violated under time integration; the design is not reported as feasible")
+    return res

@@ -5,10 +5,11 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from geardyn.core.errors import ModelError, Problem
+from geardyn.core.names import name_problem
+from geardyn.core.units import UnitProblem, parse_quantity, range_text
+
 from ..dynamics import LoadBasis
-from ..errors import ModelError, Problem
-from ..names import name_problem
-from ..units import UnitProblem, parse_quantity, range_text
 from .budget import _SOLVER_DEFAULTS, solver_budget_problems
 from .problem_types import PROBLEM_TYPES, ProblemType
 
@@ -132,7 +133,7 @@ def load_problem(path, model_override: str | None = None) -> DesignProblem:
     path = Path(path)
     if not path.is_file():
         raise ModelError([Problem("PROBLEM", str(path), "no such problem file", "give the path to a problem .toml file")], "command line")
-    from ..tomlfile import read_toml
+    from geardyn.core.tomlfile import read_toml
 
     return problem_from_dict(read_toml(path, "problem file"), str(path), model_override=model_override, base_dir=path.parent)
 
@@ -140,7 +141,7 @@ def load_problem(path, model_override: str | None = None) -> DesignProblem:
 def _model_file(model: str, base_dir: Path | None) -> Path:
     """The model file a problem's ``model`` names: a built-in name, or a path relative to base_dir
     (the current folder when base_dir is None).  It may not exist; load_model reports that."""
-    from ..model import builtin_model_names, builtin_model_path
+    from geardyn.core.loading import builtin_model_names, builtin_model_path
 
     if not model.endswith(".toml") and model in builtin_model_names():
         return builtin_model_path(model)
@@ -156,8 +157,8 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
     None: the current folder).  model_override: ``optimize --model``, taken from the current folder;
     refused when the file names a different model.
     """
-    from ..model import load_model
-    from ..structure import PROBLEM_SCHEMA, shape_problems
+    from geardyn.core.loading import load_model
+    from geardyn.core.structure import PROBLEM_SCHEMA, shape_problems
 
     shape = shape_problems(data, PROBLEM_SCHEMA)
     if shape:

@@ -12,8 +12,8 @@ input-mesh force is W).  Peaks and minima are refined on the trigonometric inter
 the periodic samples.
 
 Verification rule: each dynamic constraint must hold for the time-integration value plus
-its error estimate, within 1e-6 of its scale (``terms.REL_SLACK``).  A design that fails is not reported as feasible: it is re-solved,
-with more harmonics when the HB error estimate at the optimum exceeds the tolerance, else
+its error estimate, within 1e-6 of its scale (``terms.REL_SLACK``).  A design that fails is not
+reported as feasible: ``multistart.verify_and_resolve`` re-solves it, with more harmonics when the HB error estimate at the optimum exceeds the tolerance, else
 with the failing limits tightened by the measured HB-to-time-integration gap, until it
 passes or ``solver.verify_attempts`` re-solves are spent (then ``verified`` is False and
 the status says why).  Stresses and the wall thickness are closed forms (exact); the
@@ -27,13 +27,10 @@ import time
 import numpy as np
 
 from ..dynamics import contact_loss, static_load
-from ..errors import SolverError
 from ..steady_state import periodic_steady_state
 from .harmonic_balance import refine_extremum
-from .hb_order import adapt_hb_order, hb_error_estimate
 from .model import RESPONSE_QUANTITIES, DesignModel
-from .multistart import DesignResult
-from .terms import REL_SLACK, Quantities
+from .terms import Quantities
 
 
 def _period_extrema(f: np.ndarray, T: float) -> dict:
@@ -136,75 +133,3 @@ def verify_design(dm: DesignModel, zeta, hb_objective: float | None = None) -> d
     out["violated"] = [k for k, c in cons.items() if not c["satisfied"]]
     out["verified"] = not out["violated"]
     return out
-
-
-def verify_and_resolve(res: DesignResult, progress=None, ipopt_options=None) -> DesignResult:
-    """Verify res; re-solve (more harmonics, or tightened limits) until verified or the attempts are spent."""
-    from .multistart import solve_problem
-
-    say = progress or (lambda msg: None)
-    attempts = []
-    tol = res.problem.solver["hb_tol"]
-    for attempt in range(res.problem.solver["verify_attempts"] + 1):
-        dm = res.model
-        ver = verify_design(dm, res.zeta, res.objective)
-        ver["harmonic_order"] = dm.hb_order if dm.needs_hb else None
-        ver["attempt"] = attempt + 1
-        res.verification = ver
-        if dm.needs_hb:
-            ks = next((c for c in ver["constraints"].values() if "per_speed_mesh" in c), None)
-            say("time-integration check: " + (f"{ks['method']} max {ks['value']:.6g} (+- {ks['error']:.1e}) vs limit "
-                                              f"{ks['limit']:g} at {ks['speed_rad_s']:g} rad/s, " if ks else "")
-                + f"objective {ver['objective']:.6g} ({ver['objective_method']}; {ver['time_integration']['wall_time_s']:.1f} s): "
-                + ("verified" if ver["verified"] else f"VIOLATED: {', '.join(ver['violated'])}"))
-        if ver["verified"]:
-            ver["status"] = "verified by an independent evaluator"
-            res.attempts = attempts
-            return res
-        if attempt == res.problem.solver["verify_attempts"]:
-            break
-        est = res.hb_estimate or hb_error_estimate(dm, [res.zeta])
-        attempts.append({"design": res.design_dict(), "objective": res.objective, "harmonic_order": dm.hb_order,
-                         "hb_error_estimate": est["error_estimate"], "violated": ver["violated"],
-                         "constraints": {k: ver["constraints"][k] for k in ver["violated"]}})
-        if est["error_estimate"] > tol and dm.hb_order + 2 <= res.problem.solver["hb_order_max"]:
-            new_dm, hist = adapt_hb_order(dm, [res.zeta], say)
-            attempts[-1]["action"] = f"harmonic order {dm.hb_order} -> {new_dm.hb_order}"
-            say(f"re-solving with {attempts[-1]['action']}")
-            new_dm.limit_scale = dm.limit_scale.copy()
-            try:
-                new = solve_problem(res.problem, dm.gm, progress, ipopt_options=ipopt_options, dm=new_dm, verify=False,
-                                    start_zetas=[res.zeta], prescreen=res.prescreen, adapt_order=False)
-            except SolverError as exc:
-                attempts[-1]["result"] = f"re-solve failed: {exc}"
-                break
-            new.hb_history = res.hb_history + hist
-        else:  # tighten the violated dynamic limits by the measured HB-to-time-integration gap
-            hb = dm.response_metrics(res.zeta)
-            by_key = {c.key: c for c in dm.constraints}
-            for k in ver["violated"]:
-                c = ver["constraints"][k]
-                if "per_speed_mesh" not in c:
-                    continue  # a closed-form constraint cannot be violated at an NLP optimum beyond its tolerance
-                for it in c["per_speed_mesh"]:
-                    i, j = it["speed_index"], it["mesh_index"]
-                    hb_val = by_key[k].mesh_value(hb[i][j], dm.W[j])
-                    gap = it["value"] + it["error"] - hb_val  # > 0: the time integration sees more than the HB
-                    need = (c["limit"] - gap) * (1 - 0.1 * REL_SLACK)
-                    dm.limit_scale[i, j] = min(dm.limit_scale[i, j], need / c["limit"])
-            attempts[-1]["action"] = "dynamic limits tightened to " + ", ".join(
-                f"{s_:.6f}" for s_ in dm.limit_scale.ravel()) + " x the limit (per speed and mesh)"
-            say(f"re-solving with {attempts[-1]['action']}")
-            try:
-                new = solve_problem(res.problem, dm.gm, progress, warm=res, ipopt_options=ipopt_options, dm=dm, verify=False,
-                                    start_zetas=[], prescreen=res.prescreen, adapt_order=False)
-            except SolverError as exc:
-                attempts[-1]["result"] = f"re-solve failed: {exc}"
-                break
-        new.starts = res.starts + new.starts  # every Ipopt run that led here
-        new.best_start += len(res.starts)
-        res = new
-    res.attempts = attempts
-    res.verification["status"] = (f"NOT verified after {len(attempts)} re-solve(s): {', '.join(res.verification['violated'])} "
-                                  "violated under time integration; the design is not reported as feasible")
-    return res

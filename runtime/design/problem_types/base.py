@@ -3,7 +3,8 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from ...errors import Problem
+from geardyn.core.errors import Problem
+
 from ..terms import Objective
 
 

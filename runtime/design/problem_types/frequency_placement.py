@@ -5,7 +5,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ...errors import Problem
+from geardyn.core.errors import Problem
+
 from ..terms import Objective
 from .base import ProblemType
 

@@ -1,7 +1,8 @@
 """``lightest_shaft``: minimise the shaft mass under the stresses and a dynamic limit."""
 from __future__ import annotations
 
-from ...errors import Problem
+from geardyn.core.errors import Problem
+
 from ..terms import Objective
 from .base import ProblemType
 

@@ -1,7 +1,8 @@
 """``quiet_shaft``: minimise the dynamic mesh-force fluctuation over the operating speeds."""
 from __future__ import annotations
 
-from ...names import name_problem
+from geardyn.core.names import name_problem
+
 from ..terms import Objective
 from .base import ProblemType
 
