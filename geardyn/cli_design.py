@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -48,6 +47,7 @@ def cmd_optimize(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
+    from geardyn.runtime import jsonout
     from geardyn.runtime.design import (
         check_verify_points,
         grid_check_text,
@@ -90,7 +90,7 @@ def cmd_optimize(args) -> int:
     with ReportSection.for_command(args, out, gm.train):
         write_report(out, data, res, ver, figures=not args.no_figures)
     if args.json:
-        print(json.dumps(data, indent=2, default=float))
+        print(jsonout.dumps(data, f"optimize {prob.name}"))
     else:
         print(table_md(data))
         if ver is not None:

@@ -398,6 +398,14 @@ def test_cli_optimize_json_and_failure(tmp_path, capsys):
                "--verify-points", "41"])
     assert rc == 0
     data = json.loads(capsys.readouterr().out)
+    from test_json_schema import KEYS
+
+    from geardyn.runtime.jsonout import SCHEMA_VERSION
+
+    written = json.loads((tmp_path / "a" / "result.json").read_text())
+    for d in (data, written):  # versioned, with the documented keys (README "JSON output")
+        assert list(d)[0] == "schema_version" and d["schema_version"] == SCHEMA_VERSION
+        assert set(d) - {"schema_version"} == KEYS["optimize --json"]
     assert data["type"] == "frequency_placement" and data["verification"]["within_1_percent"]
     assert data["optimal"]["frequency_margin"] == pytest.approx(data["objective"], rel=1e-9)
     bad = (PROBLEMS / "frequency_placement.toml").read_text().replace("starts = 4", "starts = 1\nmax_iter = 1")
@@ -417,8 +425,8 @@ def test_figures(solved):
     import matplotlib.pyplot as plt
     from figcheck import assert_readable
 
-    from geardyn.runtime.design.report import design_figures
     from geardyn.runtime import plots_design as pd
+    from geardyn.runtime.design.report import design_figures
 
     for name, res in solved.items():  # the figures `geardyn optimize` writes, measured (tests/figcheck.py)
         for fname, fig in design_figures(res, D.verify_grid(res, 9)).items():

@@ -31,6 +31,11 @@ KEYS = {
                    "mesh_stiffness_from_geometry"},
     "dynamics.json": {"model", "simulation_120_rad_s", "sweep", "stiffness_study", "figures", "wall_time_s"},
     ".geardyn-report.json": {"sections"},
+    # optimize: checked in tests/test_design.py (an Ipopt solve); `verification` unless --no-verify
+    "optimize --json": {"problem", "type", "model", "shaft", "load_definition", "objective", "objective_nominal",
+                        "harmonic_balance", "verified", "time_integration_check", "failed_attempts", "design", "optimal",
+                        "nominal", "nominal_inside_bounds", "starts", "best_start", "kkt", "wall_time_s", "prescreen_points",
+                        "static_loads", "mesh_loads", "verification"},
 }
 
 

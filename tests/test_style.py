@@ -33,11 +33,8 @@ NOT_YET_CLEAN: dict[str, str] = {
     "geardyn/core/kinematics.py": "core",
     "geardyn/core/loading.py": "core",
     "geardyn/core/validation.py": "core",
-    "runtime/design.py": "design",
-    "runtime/design_verify.py": "design",
     "notebooks/_build_design_study.py": "design",
     "notebooks/design_study.ipynb": "design",
-    "geardyn/cli_design.py": "design",
 }
 
 

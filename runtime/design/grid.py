@@ -130,7 +130,8 @@ def verify_grid(res, points: int | None = None, progress=None) -> dict:
         rel = (gbest - res.objective) / max(abs(gbest), 1e-12)  # > 0: grid better
     else:
         rel = (res.objective - gbest) / max(abs(gbest), 1e-12)
-    return {"points": len(zg), "grid_best": gbest, "grid_best_design": {v.name: float(dm.space.z_of(zg[k])[i]) for i, v in enumerate(dm.space.vars)},
+    best_design = {v.name: float(dm.space.z_of(zg[k])[i]) for i, v in enumerate(dm.space.vars)}
+    return {"points": len(zg), "grid_best": gbest, "grid_best_design": best_design,
             "feasible_points": int(feas.sum()),
             "optimum": res.objective, "relative_shortfall": float(rel), "within_1_percent": bool(rel <= 0.01),
             "grid_wall_time_s": tg, "nlp_wall_time_s": res.wall_time_s, "time_ratio_grid_over_nlp": tg / res.wall_time_s,

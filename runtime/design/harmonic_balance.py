@@ -78,8 +78,10 @@ class HarmonicBalance:
         Jx = ca.jacobian(el, x)
         F0 = ca.substitute(el, x, ca.DM.zeros(2 * n))
         u0 = ca.DM.zeros(len(gm.input_names))
-        sub0 = lambda e: ca.substitute(e, u, u0)
-        dU = lambda e: ca.jacobian(e, u)[:, self.iu]
+        def sub0(e):
+            return ca.substitute(e, u, u0)
+        def dU(e):
+            return ca.jacobian(e, u)[:, self.iu]
         samp = ca.Function("samp", [t, w], [F["K"](t, p0, w) - F["K_mean"](p0), sub0(Pt), dU(Pt), sub0(Jx), sub0(F0), dU(F0)])
         self.data: list[SpeedData] = []
         nm = len(self.mesh_rows)
@@ -87,7 +89,10 @@ class HarmonicBalance:
             Tc = 2 * math.pi * self.Tc_rev / wv
             ts = np.arange(n_fft) * Tc / n_fft
             out = samp.map(n_fft)(ts.reshape(1, -1), wv)
-            arr = lambda k, r, c: np.array(out[k]).reshape(r, n_fft, c).transpose(1, 0, 2)
+
+            def arr(k, r, c, out=out):
+                return np.array(out[k]).reshape(r, n_fft, c).transpose(1, 0, 2)
+
             Kd = _fft_coeffs(arr(0, n, n))
             Kd.pop(0, None)
             Pe = {m: c[:, 0] for m, c in _fft_coeffs(arr(1, n, 1)).items()}
@@ -99,7 +104,7 @@ class HarmonicBalance:
             f0u = arr(5, nm, 1)[:, :, 0]
             F0e = [{m: c for m, c in _fft_coeffs(f0e[:, j]).items()} for j in range(nm)]
             F0u = [{m: c for m, c in _fft_coeffs(f0u[:, j]).items()} for j in range(nm)]
-            S = sorted({abs(sum(a * b for a, b in zip(comb, self.base))) for comb in _combos(len(self.base), H)})
+            S = sorted({abs(sum(a * b for a, b in zip(comb, self.base, strict=False))) for comb in _combos(len(self.base), H)})
             SF = set()
             for j in range(nm):
                 for d in set(Fq[j]) | set(Fqd[j]):
@@ -140,7 +145,9 @@ class HarmonicBalance:
 
         def block(r0, c0, B):
             ii, jj = np.nonzero(B)
-            I.append(r0 + ii); J.append(c0 + jj); V.append(B[ii, jj])
+            I.append(r0 + ii)
+            J.append(c0 + jj)
+            V.append(B[ii, jj])
 
         for m in sd.S:
             rr, ri = off[m], off[m] + n  # rows of Re and (m > 0) Im of harmonic m
@@ -157,7 +164,8 @@ class HarmonicBalance:
                     block(ri, cr, Kc.imag)
                     if kk != 0:
                         block(ri, ci, sg * Kc.real)
-        cat = lambda L: np.concatenate(L) if L else np.zeros(0)
+        def cat(L):
+            return np.concatenate(L) if L else np.zeros(0)
         A_K = csc_matrix((cat(V), (cat(I).astype(int), cat(J).astype(int))), shape=(nx, nx))
         b_e, b_u = np.zeros(nx), np.zeros(nx)
         for m in sd.S:
@@ -175,9 +183,11 @@ class HarmonicBalance:
         for j in range(len(self.mesh_rows)):
             I, J, V = [], [], []
 
-            def row(r, c0, vec):
+            def row(r, c0, vec, I=I, J=J, V=V):  # the sparse triplets of mesh j
                 nzi = np.nonzero(vec)[0]
-                I.append(np.full(nzi.size, r)); J.append(c0 + nzi); V.append(vec[nzi])
+                I.append(np.full(nzi.size, r))
+                J.append(c0 + nzi)
+                V.append(vec[nzi])
 
             ge, gu = np.zeros(nF), np.zeros(nF)
             for m in sd.SF:
@@ -210,7 +220,8 @@ class HarmonicBalance:
                     if m != 0:
                         g[ri] = v.imag
             G.append(csc_matrix((cat(V), (cat(I).astype(int), cat(J).astype(int))), shape=(nF, nx)))
-            g_e.append(ge); g_u.append(gu)
+            g_e.append(ge)
+            g_u.append(gu)
         xs = np.concatenate([self.xs if m == 0 else np.r_[self.xs, self.xs] for m in sd.S])
         return {"A_K": A_K, "b_e": b_e, "b_u": b_u, "G": G, "g_e": g_e, "g_u": g_u, "xs": xs, "nF": nF}
 
@@ -236,7 +247,7 @@ class HarmonicBalance:
         """Numeric force harmonics per mesh (the same map as :meth:`force_harmonics`)."""
         mp = self.data[i].maps
         x = mp["xs"] * np.asarray(X)
-        return [G @ x + ge + u * gu for G, ge, gu in zip(mp["G"], mp["g_e"], mp["g_u"])]
+        return [G @ x + ge + u * gu for G, ge, gu in zip(mp["G"], mp["g_e"], mp["g_u"], strict=False)]
 
     def _check_design_independence(self):
         gm, sp = self.gm, self.space
@@ -281,9 +292,11 @@ class HarmonicBalance:
         xs = ca.DM(self.xs)
         for m in sd.S:
             if m == 0:
-                out[0] = (X[k:k + n] * xs, ca.DM.zeros(n)); k += n
+                out[0] = (X[k:k + n] * xs, ca.DM.zeros(n))
+                k += n
             else:
-                out[m] = (X[k:k + n] * xs, X[k + n:k + 2 * n] * xs); k += 2 * n
+                out[m] = (X[k:k + n] * xs, X[k + n:k + 2 * n] * xs)
+                k += 2 * n
         return out
 
     def design_change(self, p):
@@ -316,7 +329,8 @@ class HarmonicBalance:
             dZ = dK - wm**2 * dM
             xr = x[k:k + n]
             if m == 0:
-                res.append(ca.mtimes(dZ, xr)); k += n
+                res.append(ca.mtimes(dZ, xr))
+                k += n
             else:
                 xi = x[k + n:k + 2 * n]
                 res += [ca.mtimes(dZ, xr) - wm * ca.mtimes(dC, xi), ca.mtimes(dZ, xi) + wm * ca.mtimes(dC, xr)]
@@ -338,7 +352,7 @@ class HarmonicBalance:
         """Per mesh: vector [F_0, Re F_m, Im F_m (m>0 in SF)] (N), linear in X and u."""
         mp = self.data[i].maps
         x = X * ca.DM(mp["xs"])
-        return [ca.mtimes(_dm(G), x) + ca.DM(ge) + u * ca.DM(gu) for G, ge, gu in zip(mp["G"], mp["g_e"], mp["g_u"])]
+        return [ca.mtimes(_dm(G), x) + ca.DM(ge) + u * ca.DM(gu) for G, ge, gu in zip(mp["G"], mp["g_e"], mp["g_u"], strict=False)]
 
     def time_matrix(self, i, ts):
         """E (len(ts), nF) with F(t) = E @ [F_0, Re F_m, Im F_m ...]."""
@@ -364,7 +378,8 @@ class HarmonicBalance:
         """Physical q(t) (len(ts), n) from a numeric scaled X."""
         sd = self.data[i]
         Xd = self._unpack(sd, ca.DM(X))
-        q = np.zeros((len(ts), self.n)); qd = np.zeros_like(q)
+        q = np.zeros((len(ts), self.n))
+        qd = np.zeros_like(q)
         for m, (xr, xi) in Xd.items():
             Xc = np.array(xr).ravel() + 1j * np.array(xi).ravel()
             e = np.exp(1j * m * sd.w0 * ts)
@@ -382,7 +397,8 @@ def refine_extremum(v, omegas, period, t0, sign):
     """
     ms = np.asarray(omegas, float)
     a, b = v[1::2], v[2::2]
-    F = lambda t: v[0] + 2 * np.sum(a * np.cos(ms * t) - b * np.sin(ms * t))
+    def F(t):
+        return v[0] + 2 * np.sum(a * np.cos(ms * t) - b * np.sin(ms * t))
     t, f0 = float(t0), F(t0)
     h = (ms.max() if ms.size else 1.0)
     for _ in range(8):

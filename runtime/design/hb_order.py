@@ -24,7 +24,7 @@ def hb_error_estimate(dm: DesignModel, zetas, reference: DesignModel | None = No
     ref = reference or DesignModel(dm.gm, dm.prob, dm.hb_order + 2)
     eta, worst = 0.0, None
     for k, z in enumerate(np.atleast_2d(zetas)):
-        for i, (ra, rb) in enumerate(zip(dm.response_metrics(z), ref.response_metrics(z))):
+        for i, (ra, rb) in enumerate(zip(dm.response_metrics(z), ref.response_metrics(z), strict=False)):
             for j, W in enumerate(dm.W):
                 for key in estimated_quantities(dm):
                     e = abs(ra[j][key] - rb[j][key]) / W

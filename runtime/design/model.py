@@ -4,7 +4,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..dynamics import LoadBasis, contact_loss
+from ..load import LoadBasis
+from ..response import contact_loss
 from .eigen import EigenBands
 from .harmonic_balance import HarmonicBalance, refine_extremum
 from .schema import DesignProblem
@@ -80,11 +81,11 @@ class DesignModel:
     # ---- numeric evaluators -------------------------------------------
     def eval_shaft(self, zeta) -> dict:
         """The shaft quantities (``space.DesignSpace.shaft_quantities``) of one design, numeric."""
-        return {k: float(v) for k, v in zip(SHAFT_KEYS, self.f_shaft(zeta))}
+        return {k: float(v) for k, v in zip(SHAFT_KEYS, self.f_shaft(zeta), strict=False)}
 
     def shaft_symbolic(self, zeta) -> dict:
         """The shaft quantities of symbolic design variables zeta (SX or MX)."""
-        return dict(zip(SHAFT_KEYS, self.f_shaft(zeta)))
+        return dict(zip(SHAFT_KEYS, self.f_shaft(zeta), strict=False))
 
     def eval_frequencies(self, zeta_batch):
         """Natural frequencies (Hz) of the mean system for a batch (B, nz) of designs."""
@@ -146,7 +147,7 @@ class DesignModel:
                 F_e = self.hb.forces_numeric(i, X_e, 0.0)
                 c = (self.W[j] - F_e[j][0]) / (F[j][0] - F_e[j][0])
                 X = X_e + c * (X - X_e)
-                F = [fe + c * (f - fe) for f, fe in zip(F, F_e)]
+                F = [fe + c * (f - fe) for f, fe in zip(F, F_e, strict=False)]
                 u = c * u_s
             out.append((X, u, F))
         return out
@@ -159,7 +160,7 @@ class DesignModel:
         """Per speed and mesh: rms fluctuation, peak, min, dynamic factor (peak / static load), mean."""
         hb = hb if hb is not None else self.solve_hb_numeric(zeta)
         rows = []
-        for i, (X, u, Fh) in enumerate(hb):
+        for i, (_X, _u, Fh) in enumerate(hb):
             wts = self.hb.rms_weights(i)
             r = []
             for j, v in enumerate(Fh):

@@ -115,8 +115,9 @@ def _set_peak_times(dm, nlp, pv, tpk, tmn, hbs):
     """Fill the peak/min time slots: given times first, then the largest local extrema of the current response."""
     slots = dm.prob.solver["peak_slots"]
     nm = len(dm.W)
-    tp = pv[nlp.p_layout["t_peak"]].copy(); tm = pv[nlp.p_layout["t_min"]].copy()
-    for i, (X, u, Fh) in enumerate(hbs):
+    tp = pv[nlp.p_layout["t_peak"]].copy()
+    tm = pv[nlp.p_layout["t_min"]].copy()
+    for i, (_X, _u, Fh) in enumerate(hbs):
         for j in range(nm):
             Ft = dm.E[i] @ Fh[j]
             ts = dm.ts[i]
@@ -129,7 +130,8 @@ def _set_peak_times(dm, nlp, pv, tpk, tmn, hbs):
                 uniq = (uniq + uniq * slots)[:slots]
                 base = (i * nm + j) * slots
                 arr[base:base + slots] = uniq
-    pv[nlp.p_layout["t_peak"]] = tp; pv[nlp.p_layout["t_min"]] = tm
+    pv[nlp.p_layout["t_peak"]] = tp
+    pv[nlp.p_layout["t_min"]] = tm
 
 
 def _solve_once(nlp: NLP, x0, pv, lam_x0=None, lam_g0=None, warm=False):
@@ -308,7 +310,8 @@ def solve_problem(prob: DesignProblem, gm=None, progress=None, warm: DesignResul
         if kind == "warm":
             w = {"x": warm.x_opt, "lam_x": warm.lam_x, "lam_g": warm.lam_g, "p": warm.p_opt}
         sr, out = run_start(dm, nlp, z0, w)
-        results.append(sr); outs.append(out)
+        results.append(sr)
+        outs.append(out)
         say(f"start {si + 1}/{len(starts)} ({kind}): {sr.status}, {sr.iterations} iterations, "
             + (f"objective {sr.objective:.6g}" if sr.success else "no solution") + f", {sr.wall_time_s:.2f} s")
     ok = [k for k, r in enumerate(results) if r.success]

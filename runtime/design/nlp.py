@@ -99,18 +99,23 @@ class NLPBuilder:
     def addx(self, name: str, sym, lo, hi) -> None:
         """Decision variables `sym` with bounds lo, hi, under `name` in the layout."""
         k0 = sum(int(s.numel()) for s in self.xs)
-        self.xs.append(sym); self.lbx.extend(lo); self.ubx.extend(hi)
+        self.xs.append(sym)
+        self.lbx.extend(lo)
+        self.ubx.extend(hi)
         self.layout[name] = slice(k0, k0 + int(sym.numel()))
 
     def addp(self, name: str, sym) -> None:
         """NLP parameters `sym` under `name`."""
         k0 = sum(int(s.numel()) for s in self.ps)
-        self.ps.append(sym); self.p_layout[name] = slice(k0, k0 + int(sym.numel()))
+        self.ps.append(sym)
+        self.p_layout[name] = slice(k0, k0 + int(sym.numel()))
 
     def addg(self, expr, lo, hi, label: str) -> None:
         """Constraint rows lo <= expr <= hi, each labelled `label`."""
         n = int(expr.numel())
-        self.g.append(expr); self.lbg.extend(np.broadcast_to(lo, (n,))); self.ubg.extend(np.broadcast_to(hi, (n,)))
+        self.g.append(expr)
+        self.lbg.extend(np.broadcast_to(lo, (n,)))
+        self.ubg.extend(np.broadcast_to(hi, (n,)))
         self.labels.extend([label] * n)
 
 
@@ -156,7 +161,8 @@ class _MeshView(Mapping):
         b, i, j, W = self.b, self.i, self.j, self.dm.W[self.j]
         m = self.dm.mesh_names[j]
         fmax, fmin = b.sym(f"Fmax_{i}_{j}"), b.sym(f"Fmin_{i}_{j}")
-        b.addx(f"Fmax_{i}_{j}", fmax, [-np.inf], [np.inf]); b.addx(f"Fmin_{i}_{j}", fmin, [-np.inf], [np.inf])
+        b.addx(f"Fmax_{i}_{j}", fmax, [-np.inf], [np.inf])
+        b.addx(f"Fmin_{i}_{j}", fmin, [-np.inf], [np.inf])
         for k in range(self.n_slots):
             b.addg((fmax - self.F_at(self.tp[k])) / W, 0.0, np.inf, f"peak_epigraph_{m}")
             b.addg((self.F_at(self.tm[k]) - fmin) / W, 0.0, np.inf, f"min_epigraph_{m}")
@@ -256,7 +262,8 @@ def build_nlp(dm: DesignModel, ipopt_options: dict | None = None) -> NLP:
         tp = tm = None
         if dm.needs_peaks:
             tp, tm = b.sym("t_peak", ns * nm * slots), b.sym("t_min", ns * nm * slots)
-            b.addp("t_peak", tp); b.addp("t_min", tm)
+            b.addp("t_peak", tp)
+            b.addp("t_min", tm)
         q.mesh = [[_MeshView(b, dm, i, j, Fh[i][j], tp, tm, slots) for j in range(nm)] for i in range(ns)]
         per_mesh = [c for c in dm.constraints if c.per_mesh]
         if per_mesh:
@@ -343,7 +350,8 @@ def _derivative_check(nlp: NLP, x, pv, n_dirs, h, seed):
         ad_f = float(np.array(gf).ravel() @ v)
         ad_g = J @ v
         ad_H = H @ v
-        rel = lambda a, b: float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-8))
+        def rel(a, b):
+            return float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-8))
         err["gradient"] = max(err["gradient"], abs(ad_f - fd_f) / max(abs(ad_f), 1e-8))
         err["jacobian"] = max(err["jacobian"], rel(fd_g, ad_g))
         err["hessian"] = max(err["hessian"], rel(fd_H, ad_H))

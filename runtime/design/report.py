@@ -27,9 +27,9 @@ def design_summary(dm: DesignModel, zeta) -> dict:
         out["response"] = [{"speed_rad_s": sd.w, **{f"{m}_{k}": r[j][k] for j, m in enumerate(dm.mesh_names)
                                                      for k in ("mean", "rms", "peak", "min", "dynamic_factor", "contact_loss")},
                             "wind_up_rad": u}
-                           for sd, r, u in zip(dm.hb.data, mt, dm.wind_ups(zeta))]
+                           for sd, r, u in zip(dm.hb.data, mt, dm.wind_ups(zeta), strict=False)]
         out["dynamic_factor_max"] = max(r[j]["dynamic_factor"] for r in mt for j in range(len(dm.W)))
-        out["contact_loss"] = [{"speed_rad_s": sd.w, "mesh": m, "min_N": r[j]["min"]} for sd, r in zip(dm.hb.data, mt)
+        out["contact_loss"] = [{"speed_rad_s": sd.w, "mesh": m, "min_N": r[j]["min"]} for sd, r in zip(dm.hb.data, mt, strict=False)
                                for j, m in enumerate(dm.mesh_names) if r[j]["contact_loss"]]
     return out
 
@@ -53,10 +53,10 @@ def result_json(res: DesignResult, verification: dict | None = None) -> dict:
                        "status": s.status, "success": s.success, "iterations": s.iterations, "objective": s.objective,
                        "wall_time_s": s.wall_time_s, "exchange_rounds": s.exchange_rounds} for s in res.starts],
            "best_start": res.best_start + 1, "kkt": res.kkt, "wall_time_s": res.wall_time_s,
-           "prescreen_points": res.prescreen["points"], "static_loads": {"mesh_load_N": dict(zip(dm.mesh_names, dm.W.tolist())),
-                                                                          "shaft_torque_Nm": dm.T_shaft},
+           "prescreen_points": res.prescreen["points"],
+           "static_loads": {"mesh_load_N": dict(zip(dm.mesh_names, dm.W.tolist(), strict=True)), "shaft_torque_Nm": dm.T_shaft},
            "mesh_loads": {"definition": res.problem.load_definition.value,
-                          "W_N": dict(zip(dm.mesh_names, dm.W.tolist())),
+                          "W_N": dict(zip(dm.mesh_names, dm.W.tolist(), strict=False)),
                           "meaning": ("the periodic mean mesh forces (wind-up solved per speed)" if dm.mean_load else
                                       "the mean-stiffness static mesh forces (their periodic mean differs)")}}
     if verification:
@@ -83,12 +83,14 @@ def table_md(data: dict) -> str:
               + f"; tolerance {hb['tolerance']:g}); a posteriori error estimate at the optimum "
               f"{est.get('error_estimate', float('nan')):.2e} (force / mesh load, from order {est.get('reference_order')})", ""]
     L += [
-         f"objective: optimum {data['objective']:.6g}" + (f", nominal {data['objective_nominal']:.6g}" if data["objective_nominal"] is not None else ""),
+         f"objective: optimum {data['objective']:.6g}"
+         + (f", nominal {data['objective_nominal']:.6g}" if data["objective_nominal"] is not None else ""),
          f"Ipopt: best of {len(data['starts'])} starts = start {data['best_start']}, "
          f"{sum(s['iterations'] for s in data['starts'])} iterations in total, {data['wall_time_s']:.2f} s; "
          f"KKT stationarity {data['kkt']['stationarity']:.2e}, active: {', '.join(data['kkt']['active_constraints']) or 'none'}",
          "", "| quantity | unit | nominal | optimal |", "|---|---|---|---|"]
-    fmt = lambda v: "-" if v is None else (f"{v:.5g}" if isinstance(v, float) else str(v))
+    def fmt(v):
+        return "-" if v is None else (f"{v:.5g}" if isinstance(v, float) else str(v))
     for lab, unit, key in rows:
         if key in o:
             L.append(f"| {lab} | {unit} | {fmt(n.get(key) if n else None)} | {fmt(o.get(key))} |")
@@ -123,7 +125,8 @@ def _verification_md(data: dict) -> list[str]:
                     if "objective_relative_difference_to_nlp" in v else ""))
     ti = v.get("time_integration")
     if ti:
-        L += ["", "| speed (rad/s) | mesh | K_v | min force (N) | RMS (N) | wind-up (rad) | contact loss |", "|---|---|---|---|---|---|---|"]
+        L += ["", "| speed (rad/s) | mesh | K_v | min force (N) | RMS (N) | wind-up (rad) | contact loss |",
+              "|---|---|---|---|---|---|---|"]
         for r in ti["speeds"]:
             for m, q in r["meshes"].items():
                 L.append(f"| {r['speed_rad_s']:g} | {m} | {q['dynamic_factor']:.6f} | {q['min']:.1f} | {q['rms']:.1f} | "
@@ -185,16 +188,16 @@ def write_report(out, data: dict, res: DesignResult, verification: dict | None =
     out : pathlib.Path
         The report folder (created by the caller).
     data : dict
-        :func:`result_json` of `res`, already checked finite.
+        :func:`result_json` of `res`, already checked finite (written versioned, ``runtime.jsonout``).
     res : DesignResult
     verification : dict, optional
         :func:`verify_grid` output (adds the landscape figure).
     figures : bool
         Also write the PNG figures.
     """
-    import json
+    from .. import jsonout
 
-    (out / "result.json").write_text(json.dumps(data, indent=2, default=float))
+    jsonout.write(out / "result.json", data, "design result", newline=False)
     if figures:
         import matplotlib.pyplot as plt
 

@@ -9,7 +9,7 @@ from geardyn.core.errors import ModelError, Problem
 from geardyn.core.names import name_problem
 from geardyn.core.units import UnitProblem, parse_quantity, range_text
 
-from ..dynamics import LoadBasis
+from ..load import LoadBasis
 from .budget import _SOLVER_DEFAULTS, solver_budget_problems
 from .problem_types import PROBLEM_TYPES, ProblemType
 
@@ -282,7 +282,8 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
                 continue
             bad = False
             if lo < 0 or (key != "bore" and lo <= 0):
-                v.add(f"{where}.lower", ent["lower"], "outside physical sense: must be positive" + (" (bore may be 0)" if key == "bore" else ""),
+                v.add(f"{where}.lower", ent["lower"],
+                      "outside physical sense: must be positive" + (" (bore may be 0)" if key == "bore" else ""),
                       "give a positive lower bound")
                 bad = True
             if hi <= lo:
@@ -290,7 +291,8 @@ def problem_from_dict(data: dict, source: str = "problem", model_override: str |
                       "make upper > lower, or give a fixed value")
                 bad = True
             if vk.geometric and hi > 1.0:
-                v.add(f"{where}.upper", ent["upper"], "outside physical sense for a gear shaft (> 1 m)", "give the bound in mm, e.g. \"60 mm\"")
+                v.add(f"{where}.upper", ent["upper"], "outside physical sense for a gear shaft (> 1 m)",
+                      "give the bound in mm, e.g. \"60 mm\"")
                 bad = True
             if not bad:
                 variables.append(Variable(key, param, lo, hi, spec[1], spec[2]))

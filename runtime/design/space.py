@@ -70,7 +70,8 @@ class DesignSpace:
 
     def geometry(self, p):
         """(d, d_b, L) of parameter vector p (m)."""
-        g = lambda k: p[self.names[k]]
+        def g(k):
+            return p[self.names[k]]
         return g("d"), g("db"), g("L")
 
     def shaft_quantities(self, p, shaft_torque: float, bending_load: float) -> dict:

@@ -13,7 +13,8 @@ the periodic samples.
 
 Verification rule: each dynamic constraint must hold for the time-integration value plus
 its error estimate, within 1e-6 of its scale (``terms.REL_SLACK``).  A design that fails is not
-reported as feasible: ``multistart.verify_and_resolve`` re-solves it, with more harmonics when the HB error estimate at the optimum exceeds the tolerance, else
+reported as feasible: ``multistart.verify_and_resolve`` re-solves it, with more harmonics when the
+HB error estimate at the optimum exceeds the tolerance, else
 with the failing limits tightened by the measured HB-to-time-integration gap, until it
 passes or ``solver.verify_attempts`` re-solves are spent (then ``verified`` is False and
 the status says why).  Stresses and the wall thickness are closed forms (exact); the
@@ -26,7 +27,8 @@ import time
 
 import numpy as np
 
-from ..dynamics import contact_loss, static_load
+from ..load import static_load
+from ..response import contact_loss
 from ..steady_state import periodic_steady_state
 from .harmonic_balance import refine_extremum
 from .model import RESPONSE_QUANTITIES, DesignModel
@@ -71,7 +73,7 @@ def time_integration_metrics(dm: DesignModel, zeta, refinements=(1, 2), backend:
         for r in refinements:
             ss = periodic_steady_state(gm, w, load, p, backend=backend, refine=r)
             F = ss.response.force[:-1]
-            per.append(({m: _period_extrema(F[:, k], ss.period) for m, k in zip(dm.mesh_names, rows)}, ss))
+            per.append(({m: _period_extrema(F[:, k], ss.period) for m, k in zip(dm.mesh_names, rows, strict=False)}, ss))
         fine, ss = per[-1]
         meshes = {}
         for j, m in enumerate(dm.mesh_names):
