@@ -459,6 +459,7 @@ def test_no_code_outside_the_registry_branches_on_a_problem_type_name():
         assert t.name == name and (root / "runtime" / "design" / "problem_types" / f"{name}.py").is_file()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["frequency_placement", "quiet_shaft", "lightest_shaft"])
 def test_nlp_grid_and_check_evaluate_one_definition(gm, name):
     """At a start point the NLP's symbolic rows and objective (CasADi, lifted force harmonics, candidate
@@ -491,6 +492,7 @@ def test_nlp_grid_and_check_evaluate_one_definition(gm, name):
         assert ver["objective"] == pytest.approx(obj, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_dynamic_limit_applies_to_every_problem_with_speeds(gm):
     """A dynamic-factor limit on the quiet shaft is a constraint of its NLP (one row per speed, mesh and
     candidate time); on frequency placement, which has no operating speeds, it is refused by name."""

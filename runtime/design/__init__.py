@@ -39,9 +39,9 @@ Formulation (see docs/design.md):
   its time added; the re-solve is warm-started.
 
 Package layout (one job per module): ``schema`` (the problem file), ``budget`` (resource
-bounds of the solver settings), ``shaft`` (closed-form shaft quantities), ``space`` (design
-variables -> parameter vector, static loads), ``harmonic_balance``, ``hb_order`` (a posteriori
-error estimate, adaptive order), ``model`` (the evaluators of one problem), ``nlp`` (NLP
+bounds of the solver settings), ``space`` (design variables -> parameter vector, the shaft
+quantities by ``geardyn.core.elements.shaft``, static loads), ``harmonic_balance``, ``hb_order``
+(a posteriori error estimate, adaptive order), ``model`` (the evaluators of one problem), ``nlp`` (NLP
 assembly, KKT and derivative checks), ``multistart`` (starts, exchange method, solve),
 ``grid`` (prescreen and dense grid check), ``verify`` (the independent time-integration
 check), ``report`` (summary, JSON, Markdown, figures), ``eigen`` (frequency margins, eigen-NLP),
@@ -50,6 +50,8 @@ problem types, one class per file).
 """
 
 from __future__ import annotations
+
+from geardyn.core.elements.shaft import bending_stress, shear_stress
 
 from .budget import (
     SOLVER_RANGES,
@@ -81,7 +83,6 @@ from .report import (
     write_report,
 )
 from .schema import DesignProblem, Variable, load_problem, problem_from_dict
-from .shaft import bending_stress, shear_stress
 from .space import DesignSpace, static_loads
 from .terms import Constraint, Objective, Quantities, problem_constraints
 from .verify import time_integration_metrics, verify_design

@@ -5,7 +5,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from . import shaft
+from geardyn.core.elements import shaft
+
 from .schema import DesignProblem
 
 SHAFT_PARAMETERS = ("d", "db", "L", "slat", "stor", "E", "G")  # the generated model's shaft parameters (prefix_<shaft>)
@@ -76,10 +77,11 @@ class DesignSpace:
 
     def shaft_quantities(self, p, shaft_torque: float, bending_load: float) -> dict:
         """mass (kg), shear_stress and bending_stress (Pa; torque `shaft_torque` N*m, cantilever tip load
-        `bending_load` N) and wall (m) of the shaft at p (numeric or symbolic): ``shaft``'s formulas."""
+        `bending_load` N) and wall (d - d_b)/2 (m) of the shaft at p (numeric or symbolic): the shaft element's
+        formulas (``geardyn.core.elements.shaft``, the one implementation)."""
         d, db, L = self.geometry(p)
         return {"mass": shaft.mass(self.density, d, db, L), "shear_stress": shaft.shear_stress(shaft_torque, d, db),
-                "bending_stress": shaft.bending_stress(bending_load * L, d, db), "wall": shaft.wall(d, db)}
+                "bending_stress": shaft.bending_stress(bending_load * L, d, db), "wall": (d - db) / 2.0}
 
     def mass(self, p) -> float:
         """Shaft mass at p (kg)."""
