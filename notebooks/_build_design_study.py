@@ -20,15 +20,15 @@ The periodic steady state enters the NLP by harmonic balance, and Ipopt gets exa
 CasADi functions. Everything here calls `geardyn.runtime.design`, the code behind `geardyn optimize`. The test suite
 executes this notebook; its `assert` cells are tests."""),
 code("""import os
+
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-import numpy as np
 import matplotlib.pyplot as plt
 from IPython.display import Markdown, display
 
-from geardyn.runtime.design import load_problem, solve_problem, verify_grid, design_summary, result_json
+import geardyn.runtime.plots_design as pd
+from geardyn.runtime.design import load_problem, result_json, solve_problem, verify_grid
 from geardyn.runtime.generated_model import load_generated
 from geardyn.runtime.model import builtin_model_path
-import geardyn.runtime.plots_design as pd
 
 path = builtin_model_path("two_stage").parents[1] / "problems" / "quiet_shaft.toml"
 print(path.read_text())"""),
@@ -58,7 +58,7 @@ for key, label in [("diameter_mm", "diameter (mm)"), ("length_mm", "length (mm)"
                    ("K_t_Nm_per_rad", "K_t (N·m/rad)"), ("mass_kg", "mass (kg)"), ("shear_stress_MPa", "shear stress (MPa)"),
                    ("bending_stress_MPa", "bending stress (MPa)"), ("dynamic_factor_max", "max dynamic factor (-)")]:
     rows.append(f"| {label} | {nom[key]:.4g} | {opt[key]:.4g} |")
-for k, (a, b) in enumerate(zip(nom["frequencies_Hz"], opt["frequencies_Hz"])):
+for k, (a, b) in enumerate(zip(nom["frequencies_Hz"], opt["frequencies_Hz"], strict=False)):
     rows.append(f"| f{k+1} (Hz) | {a:.1f} | {b:.1f} |")
 display(Markdown("\\n".join(rows)))
 # the stresses respect their allowables (1e-6 relative slack for the solver tolerance)
@@ -79,8 +79,9 @@ code("""fig, axs = plt.subplots(1, 2, figsize=(12, 4))
 pd.plot_response(res, speed_index=1, mesh=0, ax=axs[0])
 pd.plot_response(res, speed_index=1, mesh=1, ax=axs[1])
 plt.show()
-for r0, r1 in zip(nom["response"], opt["response"]):
-    print(f"{r0['speed_rad_s']:.0f} rad/s: S1 RMS {r0['S1_rms']:.1f} -> {r1['S1_rms']:.1f} N, S2 RMS {r0['S2_rms']:.1f} -> {r1['S2_rms']:.1f} N")"""),
+for r0, r1 in zip(nom["response"], opt["response"], strict=False):
+    print(f"{r0['speed_rad_s']:.0f} rad/s: S1 RMS {r0['S1_rms']:.1f} -> {r1['S1_rms']:.1f} N, "
+          f"S2 RMS {r0['S2_rms']:.1f} -> {r1['S2_rms']:.1f} N")"""),
 md("""## What the optimum says
 
 The quietest admissible shaft is **more compliant** than the nominal one. It is thinner (about 24 mm against

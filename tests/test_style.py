@@ -33,8 +33,6 @@ NOT_YET_CLEAN: dict[str, str] = {
     "geardyn/core/kinematics.py": "core",
     "geardyn/core/loading.py": "core",
     "geardyn/core/validation.py": "core",
-    "notebooks/_build_design_study.py": "design",
-    "notebooks/design_study.ipynb": "design",
 }
 
 
