@@ -7,6 +7,7 @@ Findings are data (JSON) first; the Markdown is rendered from the same dict.
 """
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
@@ -32,7 +33,7 @@ ELEMENT_TO_SOURCE = {
     "S1": S.K_p1g1, "S2": S.K_p2g2,
     "intermediate_lateral": S.K_s, "intermediate_torsion": S.K_theta,
 }
-COORD_TO_SOURCE = dict(zip(S.X_SOURCE_NAMES, S.X_SOURCE))
+COORD_TO_SOURCE = dict(zip(S.X_SOURCE_NAMES, S.X_SOURCE, strict=True))
 
 
 # ----------------------------------------------------------------------------
@@ -350,11 +351,12 @@ def crosscheck(sys_: SymbolicTrain, eom: LinearEOM) -> dict:
     viol = []
     mults = (0.25, 1.0, 4.0)
     for k in range(6):
-        for a, b in zip(mults, mults[1:]):
+        for a, b in itertools.pairwise(mults):
             if S.TABLE3_HZ[b][k] < S.TABLE3_HZ[a][k] - S.PRINT_RESOLUTION_HZ:
                 viol.append({"mode": k + 1, "from_multiplier": a, "to_multiplier": b,
                              "from_Hz": S.TABLE3_HZ[a][k], "to_Hz": S.TABLE3_HZ[b][k]})
-    ours_monotone = all(ours[b][k] >= ours[a][k] * (1 - 1e-12) for k in range(6) for a, b in zip(mults, mults[1:]))
+    ours_monotone = all(ours[b][k] >= ours[a][k] * (1 - 1e-12) for k in range(6)
+                        for a, b in itertools.pairwise(mults))
     table3_consistency = {
         "theorem": ("K(s) = K_0 + s K_shaft with K_shaft = sum of shaft k b b^T (positive semi-definite) and M unchanged: "
                     "by the Courant-Fischer min-max theorem every ordered natural frequency is non-decreasing in s."),
@@ -453,10 +455,12 @@ def crosscheck(sys_: SymbolicTrain, eom: LinearEOM) -> dict:
         f"row/column {', '.join(S.X_SOURCE_NAMES[i] for i in props[0]['zero_rows'])} is identically zero "
         "(that coordinate would have no stiffness at all).",
         f"The derived K_mean is symmetric, rank {props[1]['rank_generic']}, {props[1]['definiteness_at_values']}.",
-        "The printed equations violate Newton's third law for both mesh forces: the mesh term has the same sign in the pinion and the gear equation.",
+        "The printed equations violate Newton's third law for both mesh forces: "
+        "the mesh term has the same sign in the pinion and the gear equation.",
         "The printed G1 and P2 force equations contain K_theta (theta_g1 - theta_p2), a moment (N*m) in a force balance (N).",
         f"No equations are printed for {', '.join(missing_eqs)}; the 'mesh displacements' y_p1g1, y_p2g2 are never defined.",
-        "The printed equations and the printed matrix disagree with each other (e.g. the y_G1 stiffness is K_g1 - K_p1g1 + K_s in the equation).",
+        "The printed equations and the printed matrix disagree with each other "
+        "(e.g. the y_G1 stiffness is K_g1 - K_p1g1 + K_s in the equation).",
         f"f_m1 = {fm['S1']:.1f} Hz agrees; f_m2 = {fm['S2']:.1f} Hz, not {S.SOURCE_VALUES['f_m2']:.0f} Hz "
         f"(the source used the input speed: z_p2 * 120 rad/s / 2 pi = {fm2_input_speed:.1f} Hz); its '2nd harmonic of f_m2 around 443 Hz' "
         f"= {2 * fm['S2']:.1f} Hz agrees.",

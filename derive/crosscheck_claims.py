@@ -231,7 +231,9 @@ def translation_share_bound(lam: float, k_link: float, m_a: float, m_b: float) -
     The bound grows with lam, so it holds for every mode at or below that frequency.
     """
     a = math.sqrt(lam / k_link)
-    g = lambda s: math.sqrt(s / m_a) - a - math.sqrt((1.0 - s) / m_b)
+    def g(s):
+        return math.sqrt(s / m_a) - a - math.sqrt((1.0 - s) / m_b)
+
     if g(1.0) <= 0:
         return 1.0
     lo, hi = 0.0, 1.0
@@ -290,7 +292,8 @@ def mode1_translation_claim(K: np.ndarray, M: np.ndarray, names: list[str], mass
 FE_FINDING = ("The source says it computes the mesh stiffness 'using a finite element approach', but what it describes is "
               "'modeling tooth contact as a series of springs representing bending, shear, and compressive deformations', "
               "with the mesh stiffness 'the sum of individual tooth stiffnesses'. That is the analytical potential-energy "
-              "method (Yang and Lin 1987, with Tian's shear term): each tooth's bending, shear and axial compliances in series, the pairs in "
+              "method (Yang and Lin 1987, with Tian's shear term): each tooth's bending, shear and axial compliances in series, "
+              "the pairs in "
               "contact in parallel. No mesh, element type or software is given, so nothing of a finite element model can "
               "be checked. geardyn's `geometry` law implements the potential-energy method; for Table 1's gears it gives "
               "a mean of about 5e8 N/m, above the source's 1.0-2.5e8 N/m range (README, mesh stiffness).")

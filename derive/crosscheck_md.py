@@ -33,24 +33,29 @@ def crosscheck_markdown(rep: dict) -> str:
         incon = [c for c, v in e["coefficients"].items() if not v["consistent"]]
         if incon:
             L.append("  - disagrees with the printed matrix for coefficient(s) of " + ", ".join(
-                f"{c} (equation `{e['coefficients'][c]['printed_equation']}`, matrix `{e['coefficients'][c]['printed_matrix']}`)" for c in incon))
+                f"{c} (equation `{e['coefficients'][c]['printed_equation']}`, matrix `{e['coefficients'][c]['printed_matrix']}`)"
+                                for c in incon))
     L.append(f"- No equation is printed for: {', '.join(rep['equations_missing_for'])}.")
-    L += ["", "### Newton's third law in the printed equations", "", "| element | bodies | sum of the two forces | holds |", "|---|---|---|---|"]
+    L += ["", "### Newton's third law in the printed equations", "",
+              "| element | bodies | sum of the two forces | holds |", "|---|---|---|---|"]
     for t in rep["third_law"]:
         L.append(f"| {t['element']} | {', '.join(t['bodies'])} | `{t['sum']}` | {t['opposite_and_equal']} |")
     m = rep["mesh_frequencies"]
-    L += ["", f"## Mesh frequencies at {m['speed_rad_s']:g} rad/s input (intermediate shaft {m['intermediate_shaft_speed_rad_s']:g} rad/s)", "",
+    L += ["", f"## Mesh frequencies at {m['speed_rad_s']:g} rad/s input "
+              f"(intermediate shaft {m['intermediate_shaft_speed_rad_s']:g} rad/s)", "",
           "| quantity | source | derived | agrees |", "|---|---|---|---|"]
     for k in ("f_m1_Hz", "f_m2_Hz", "second_harmonic_f_m2_Hz"):
         L.append(f"| {k.replace('_Hz', '')} | {m[k]['source']:g} Hz | {m[k]['ours']:.1f} Hz | {m[k]['agrees']} |")
-    L += ["", "## Table 2: natural frequencies at nominal shaft stiffness", "", "| mode | source | derived | difference |", "|---|---|---|---|"]
+    L += ["", "## Table 2: natural frequencies at nominal shaft stiffness", "",
+              "| mode | source | derived | difference |", "|---|---|---|---|"]
     for r in rep["table2"]:
         L.append(f"| {r['mode']} | {r['source_Hz']:.0f} Hz | {r['ours_Hz']:.0f} Hz | {100 * r['relative_difference']:+.1f} % |")
     L += ["", "## Table 3: natural frequencies against shaft-stiffness multiplier", "",
           "| mode | 0.25x source | 0.25x derived | 1x source | 1x derived | 4x source | 4x derived |", "|---|---|---|---|---|---|---|"]
     t3 = {(r["multiplier"], r["mode"]): r for r in rep["table3"]}
     for k in range(1, 7):
-        L.append(f"| {k} | " + " | ".join(f"{t3[(s, k)]['source_Hz']:.0f} Hz | {t3[(s, k)]['ours_Hz']:.0f} Hz" for s in (0.25, 1.0, 4.0)) + " |")
+        L.append(f"| {k} | " + " | ".join(f"{t3[(s, k)]['source_Hz']:.0f} Hz | {t3[(s, k)]['ours_Hz']:.0f} Hz"
+                                            for s in (0.25, 1.0, 4.0)) + " |")
     c = rep["table3_consistency"]
     L += ["", f"{c['theorem']}", "",
           f"Source table possible: **{c['source_table_possible']}**. Violations: "
@@ -61,10 +66,12 @@ def crosscheck_markdown(rep: dict) -> str:
     L.append(f"- Mesh stiffness: {o['mesh_stiffness_range']['note']}")
     tsu = o["torsional_stiffness_unit"]
     L.append(f"- Torsional stiffness: the source writes {tsu['source']}; GJ/L has unit {tsu['formula_unit']}. "
-             f"The model's shaft gives k_t = {tsu['ours_N_m_per_rad']:.4g} N*m/rad (equivalent {tsu['ours_equivalent_linear_at_surface_N_per_m']:.4g} N/m "
+             f"The model's shaft gives k_t = {tsu['ours_N_m_per_rad']:.4g} N*m/rad "
+             f"(equivalent {tsu['ours_equivalent_linear_at_surface_N_per_m']:.4g} N/m "
              f"at the shaft surface) and k_s = {tsu['ours_lateral_N_per_m']:.4g} N/m.")
     L.append(f"- 4800 N mean stage-1 mesh force means a P1 torque of {o['stage1_torque_for_4800N_N_m']:.1f} N*m.")
-    L.append(f"- First mode at 0.25x: source {o['first_mode_low_stiffness_Hz']['source']:.0f} Hz, derived {o['first_mode_low_stiffness_Hz']['ours']:.0f} Hz.")
+    L.append(f"- First mode at 0.25x: source {o['first_mode_low_stiffness_Hz']['source']:.0f} Hz, "
+                 f"derived {o['first_mode_low_stiffness_Hz']['ours']:.0f} Hz.")
     L.append("- Claimed resonance speeds, with the nearest coincidence of a mesh harmonic (1-3) and a derived natural frequency:")
     for r in o["claimed_resonance_speeds"]:
         b = r["nearest_coincidence_ours"]
@@ -88,7 +95,8 @@ def _md_claims(rep: dict) -> list[str]:
                  f"{'yes' if e['agrees'] else '**no**'} |")
     L += ["", "Couplings printed in the wrong place (upper triangle; the mirror entries are the same):", ""]
     for m in o["misplaced_couplings"]:
-        at = ", ".join(f"({e['printed_row']}, {e['printed_col']}) {e['row']}-{e['col']} `{e['coefficient']}`" for e in m["printed_at"]) or "nowhere"
+        at = ", ".join(f"({e['printed_row']}, {e['printed_col']}) {e['row']}-{e['col']} `{e['coefficient']}`"
+                          for e in m["printed_at"]) or "nowhere"
         need = ", ".join(f"({e['printed_row']}, {e['printed_col']}) {e['row']}-{e['col']} `{e['coefficient']}`"
                          for e in m["derivation_has_it_at"]) or "nowhere"
         L.append(f"- `{m['symbol']}`: printed at {at}; the derivation has it at {need}.")
@@ -115,8 +123,10 @@ def _md_claims(rep: dict) -> list[str]:
           "| mode | Table 2 | source ranges: reachable | bearings free too: reachable |", "|---|---|---|---|"]
     for k, f in enumerate(S.TABLE2_HZ):
         a, b = br["source_ranges"], br["bearings_free"]
-        cell = lambda x: (f"{x['lower_Hz'][k]:.0f}-{x['upper_Hz'][k]:.0f} Hz"
-                          + (" (**Table 2 outside**)" if not x["lower_Hz"][k] <= f <= x["upper_Hz"][k] else ""))
+        def cell(x, k=k, f=f):
+            return (f"{x['lower_Hz'][k]:.0f}-{x['upper_Hz'][k]:.0f} Hz"
+                    + (" (**Table 2 outside**)" if not x["lower_Hz"][k] <= f <= x["upper_Hz"][k] else ""))
+
         L.append(f"| {k + 1} | {f:.0f} Hz | {cell(a)} | {cell(b)} |")
     L += ["", "Boxes: " + "; ".join(f"{lab}: " + ", ".join(f"{k} {v[0]:.4g}-{v[1]:.4g}" for k, v in x["box"].items())
                                     for lab, x in br.items()) + " (N/m; shaft multipliers dimensionless).", ""]

@@ -25,7 +25,7 @@ def derive_lagrange(sys_: SymbolicTrain) -> LinearEOM:
     tt = dynamicsymbols._t
     pres = sys_.train.prescribed_rotations()
     uf = {g: dynamicsymbols(f"u_{g}_f") for g in pres}
-    to_dyn = {q: f for q, f in zip(sys_.q, qf)}
+    to_dyn = dict(zip(sys_.q, qf, strict=True))
     to_dyn.update({sys_.u[f"u_{g}"]: uf[g] for g in pres})
     to_dyn[t] = tt
 
@@ -33,7 +33,7 @@ def derive_lagrange(sys_: SymbolicTrain) -> LinearEOM:
         return sp.sympify(e).xreplace(to_dyn)
 
     T = sp.Integer(0)
-    for c, f in zip(sys_.coords, qf):
+    for c, f in zip(sys_.coords, qf, strict=True):
         inertia = sys_.p[f"m_{c.gear}"] if c.kind == "y" else sys_.rotational_inertia(c.gear)
         T += inertia * f.diff(tt) ** 2 / 2
     V = sp.Integer(0)

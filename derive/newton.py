@@ -32,7 +32,9 @@ def element_force(sys_: SymbolicTrain, el) -> sp.Expr:
 def free_body_loads(sys_: SymbolicTrain) -> dict[tuple[str, str], list[tuple[str, sp.Expr]]]:
     """For every body DOF ('y'|'theta', gear): the list of (source, load) acting on it."""
     loads: dict[tuple[str, str], list[tuple[str, sp.Expr]]] = {}
-    put = lambda kind, gear, src, f: loads.setdefault((kind, gear), []).append((src, f))
+    def put(kind, gear, src, f):
+        loads.setdefault((kind, gear), []).append((src, f))
+
     tr = sys_.train
     for el in sys_.elements:
         F = element_force(sys_, el)
@@ -51,7 +53,7 @@ def free_body_loads(sys_: SymbolicTrain) -> dict[tuple[str, str], list[tuple[str
             put(kind, a, el.name, -F)
             put(kind, b, el.name, F)
         else:  # any other element kind (a boundary's coupling): virtual work, -d(delta)/dq_i F on coordinate i
-            for qi, c in zip(sys_.q, sys_.coords):
+            for qi, c in zip(sys_.q, sys_.coords, strict=True):
                 g = sp.diff(el.deflection, qi)
                 if g != 0:
                     put(c.kind, c.gear, el.name, -g * F)

@@ -188,7 +188,7 @@ def equations_markdown(sys_: SymbolicTrain, eom: LinearEOM, header: list[str]) -
              f"ratios, the rectangular window's constants, Fourier coefficients of tabulated and geometry laws) are rounded to "
              f"{MODEL_DIGITS} significant digits (geardyn.runtime.reproducible), so this file is the same on every machine.")
     L.append("")
-    L.append("Coordinates: " + ", ".join(f"${sp.latex(q)}$ ({c.unit})" for q, c in zip(sys_.q, sys_.coords)))
+    L.append("Coordinates: " + ", ".join(f"${sp.latex(q)}$ ({c.unit})" for q, c in zip(sys_.q, sys_.coords, strict=True)))
     L.append("")
     L.append("## Element deflections")
     for el in sys_.elements:

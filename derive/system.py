@@ -83,7 +83,7 @@ class SymbolicTrain:
     def total_rate(self, expr: sp.Expr) -> sp.Expr:
         """d/dt of an expression in (q, u, t): chain rule through qd, ud, udd."""
         out = sp.diff(expr, self.t)
-        for qi, qdi in zip(self.q, self.qd):
+        for qi, qdi in zip(self.q, self.qd, strict=True):
             out += sp.diff(expr, qi) * qdi
         for g in self.train.prescribed_rotations():
             for a, b in (("u", "ud"), ("ud", "udd")):
@@ -213,7 +213,9 @@ def extract_linear(sys_: SymbolicTrain, residuals: list[sp.Expr]) -> LinearEOM:
     K = R.jacobian(sys_.q)
     zero = {s: 0 for s in (*sys_.q, *sys_.qd, *sys_.qdd)}
     P = -R.subs(zero)
-    simp = lambda A: A.applyfunc(lambda e: sp.simplify(sp.factor_terms(e)) if e != 0 else e)
+    def simp(A):
+        return A.applyfunc(lambda e: sp.simplify(sp.factor_terms(e)) if e != 0 else e)
+
     # the residual must be exactly linear in (q, qd, qdd)
     rest = sp.expand(R - M * sp.Matrix(sys_.qdd) - C * sp.Matrix(sys_.qd) - K * sp.Matrix(sys_.q) + P)
     if any(e != 0 for e in rest):

@@ -18,21 +18,6 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # file (relative to the repository root) -> its owner this session (see issue 11).
 NOT_YET_CLEAN: dict[str, str] = {
-    # derive/ and geardyn/core/ are derivation inputs (geardyn/core/provenance.py): a code edit makes
-    # generated/ stale, so core cleans them together with a regeneration.
-    "derive/crosscheck.py": "core",
-    "derive/crosscheck_claims.py": "core",
-    "derive/crosscheck_md.py": "core",
-    "derive/lagrange.py": "core",
-    "derive/newton.py": "core",
-    "derive/pipeline.py": "core",
-    "derive/system.py": "core",
-    "geardyn/core/checks.py": "core",
-    "geardyn/core/gear_body.py": "core",
-    "geardyn/core/gear_geometry.py": "core",
-    "geardyn/core/kinematics.py": "core",
-    "geardyn/core/loading.py": "core",
-    "geardyn/core/validation.py": "core",
 }
 
 

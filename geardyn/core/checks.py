@@ -110,7 +110,8 @@ class Checker:
     def harmonics(self, lst, where, trig, kind="stiffness"):
         out = []
         if not isinstance(lst, list):
-            self.add(where, lst, "must be a list of {order, amplitude, phase} tables", "write e.g. [{ order = 1, amplitude = ..., phase = \"0 deg\" }]")
+            self.add(where, lst, "must be a list of {order, amplitude, phase} tables",
+                     "write e.g. [{ order = 1, amplitude = ..., phase = \"0 deg\" }]")
             return None
         ok = True
         for i, h in enumerate(lst):

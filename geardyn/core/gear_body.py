@@ -83,7 +83,9 @@ class BoreEstimate:
 
     def to_dict(self) -> dict[str, Any]:
         # null, not NaN, for a quantity that was not computed (runtime.finite: no NaN in a result)
-        q = lambda v, u: {"value": float(v) if math.isfinite(v) else None, "unit": u}
+        def q(v, u):
+            return {"value": float(v) if math.isfinite(v) else None, "unit": u}
+
         return {"gear": self.gear, "bore_radius": q(self.bore_radius, "m"), "source": self.source,
                 "root_radius": q(self.root_radius, "m"),
                 "annulus_outer_radius": q(self.annulus_outer_radius, "m"),

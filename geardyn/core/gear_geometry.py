@@ -29,6 +29,7 @@ No tip shortening is applied when x1 + x2 != 0 (tip radii are r + (h_a* + x) m).
 """
 from __future__ import annotations
 
+import itertools
 import math
 import numbers
 import warnings
@@ -418,7 +419,7 @@ def _zones(g: float, pb: float):
                 cuts.add(c)
     cuts = sorted(cuts)
     path = []
-    for a, b in zip(cuts[:-1], cuts[1:]):
+    for a, b in itertools.pairwise(cuts):
         if b - a <= 1e-15 * max(g, 1.0):
             continue
         mid = 0.5 * (a + b)

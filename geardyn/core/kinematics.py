@@ -38,9 +38,11 @@ def speed_ratios(train) -> dict[str, Fraction]:
         changed = False
         for a, b, r in edges:
             if a in ratio and b not in ratio:
-                ratio[b] = ratio[a] * r; changed = True
+                ratio[b] = ratio[a] * r
+                changed = True
             elif b in ratio and a not in ratio:
-                ratio[a] = ratio[b] / r; changed = True
+                ratio[a] = ratio[b] / r
+                changed = True
             elif a in ratio and b in ratio and ratio[b] != ratio[a] * r:
                 raise ValueError(f"inconsistent kinematic loop between {a} and {b}")
     return ratio

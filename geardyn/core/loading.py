@@ -44,7 +44,7 @@ def resolve_model_path(model: str | Path | None) -> Path:
     return p
 
 
-def is_builtin(train: "GearTrain") -> bool:
+def is_builtin(train: GearTrain) -> bool:
     """True when train was read from the package's own model file of its name (a built-in model).
 
     A copy of a built-in file elsewhere, even with the same [model] name, is a user model.

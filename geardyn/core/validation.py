@@ -109,7 +109,8 @@ class Validator(Checker):
                     self.add(f"{w}.teeth", z, "a tooth count must be an integer", "give a whole number of teeth, e.g. 36")
                 zok = False
             elif z < MIN_TEETH:
-                self.add(f"{w}.teeth", z, f"too few teeth (minimum {MIN_TEETH})", f"use at least {MIN_TEETH} teeth (17 avoid undercut at 20 deg)")
+                self.add(f"{w}.teeth", z, f"too few teeth (minimum {MIN_TEETH})",
+                         f"use at least {MIN_TEETH} teeth (17 avoid undercut at 20 deg)")
                 zok = False
             mod = self.qty(g, "module", "length", w)
             b = self.qty(g, "face_width", "length", w)
@@ -158,7 +159,8 @@ class Validator(Checker):
                 self.add(f"{w}.gear", gr, "a gear cannot mesh with itself", "name two different gears")
             s = mt_.get("line_of_action")
             if "line_of_action" in mt_ and (isinstance(s, bool) or s not in (1, -1)):
-                self.add(f"{w}.line_of_action", s, "must be +1 or -1 (sense of the line of action relative to +Y)", "write line_of_action = 1 or -1")
+                self.add(f"{w}.line_of_action", s, "must be +1 or -1 (sense of the line of action relative to +Y)",
+                         "write line_of_action = 1 or -1")
                 s = None
             law_raw = mt_.get("stiffness")
             te = self._te_law(mt_["transmission_error"], f"{w}.transmission_error") if "transmission_error" in mt_ else None
@@ -229,27 +231,31 @@ class Validator(Checker):
         for g in gears.values():
             if g.rotation == "prescribed" and g.name not in held:
                 self.add(f"gears.{g.name}.rotation", "prescribed",
-                         "no boundary condition prescribes this rotation", f"add a [boundary.*] with gear = \"{g.name}\" and rotation = \"prescribed\", or make it free")
+                         "no boundary condition prescribes this rotation", f"add a [boundary.*] with gear = \"{g.name}\" "
+                         f"and rotation = \"prescribed\", or make it free")
 
         # connectivity and kinematics
         gnames = [g for g in (d.get("gears") or {}) if name_error(g) is None]
         if gears and len(gears) == len(gnames):
             adj = {g: set() for g in gnames}
             for m in meshes.values():
-                adj[m.pinion].add(m.gear); adj[m.gear].add(m.pinion)
+                adj[m.pinion].add(m.gear)
+                adj[m.gear].add(m.pinion)
             for s in shafts.values():
-                adj[s.gears[0]].add(s.gears[1]); adj[s.gears[1]].add(s.gears[0])
+                adj[s.gears[0]].add(s.gears[1])
+                adj[s.gears[1]].add(s.gears[0])
             seen, stack = {gnames[0]}, [gnames[0]]
             while stack:
                 for n in adj[stack.pop()]:
                     if n not in seen:
-                        seen.add(n); stack.append(n)
+                        seen.add(n)
+                        stack.append(n)
             cut = [g for g in gnames if g not in seen]
-            if cut and len(meshes) == len((d.get("meshes") or {})) and len(shafts) == len((d.get("shafts") or {})):
+            if cut and len(meshes) == len(d.get("meshes") or {}) and len(shafts) == len(d.get("shafts") or {}):
                 self.add("gears", cut, f"disconnected from {gnames[0]}: no mesh or shaft joins them to the train",
                          "add the missing mesh or shaft, or remove the gears")
             for g in gnames:
-                if not any(g in (m.pinion, m.gear) for m in meshes.values()) and len(meshes) == len((d.get("meshes") or {})):
+                if not any(g in (m.pinion, m.gear) for m in meshes.values()) and len(meshes) == len(d.get("meshes") or {}):
                     self.add(f"gears.{g}", "(no mesh)", "gear takes part in no mesh", "add a [meshes.*] entry for it or remove it")
 
         # coordinates
@@ -356,7 +362,8 @@ class Validator(Checker):
         for role in sorted(set(bt) - {"motor", "load"}, key=str):
             self.add(_path("boundary", role), bt[role], "unknown boundary", "use [boundary.motor] and [boundary.load]")
         if "motor" not in bt:
-            self.add("boundary.motor", "(missing)", "the motor boundary defines the input speed", "add [boundary.motor] with gear and rotation")
+            self.add("boundary.motor", "(missing)", "the motor boundary defines the input speed",
+                     "add [boundary.motor] with gear and rotation")
         kinds = BOUNDARY_KINDS.names()
         for role in ("motor", "load"):
             if role not in bt:
