@@ -8,7 +8,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -111,37 +110,13 @@ def cmd_derive(args) -> int:
     return 0
 
 
-def _crosscheck(args):
-    from geardyn.runtime.generated_model import load_generated
-
-    gm = load_generated(args.model, args.generated)
-    f = gm.directory / "crosscheck.json"
-    rep = json.loads(f.read_text()) if f.is_file() else None
-    return gm, rep
-
-
 def cmd_check(args) -> int:
     """``geardyn check``: the cross-check report (and, with --fit, the Table 2 fits); exit code."""
-    gm, rep = _crosscheck(args)
-    if rep is None and args.fit:
-        from geardyn.core.errors import ModelError, Problem
+    from geardyn.runtime.generated_model import load_generated
+    from geardyn.runtime.source_fit import check_report
 
-        raise ModelError([Problem("--fit", gm.train.name, "fits the source's Table 2, but this model is not the source's train",
-                                  "drop --fit, or use --model two_stage or two_stage_inline")], "command line")
-    if rep is None:
-        text = (f"model '{gm.train.name}' is not the source's train: no source cross-check applies. "
-                f"Newton = Lagrange: {gm.manifest['newton_equals_lagrange']}.")
-        _emit(args, {"model": gm.train.name, "newton_equals_lagrange": gm.manifest["newton_equals_lagrange"]}, text)
-        return 0
-    text = "\n".join([f"Cross-check of '{gm.train.name}' against the source ({gm.directory / 'crosscheck.md'}):",
-                      f"  Newton = Lagrange: {rep['newton_equals_lagrange']}"] + [f"  {i + 1}. {x}" for i, x in enumerate(rep["findings"])])
-    if args.fit:
-        from geardyn.runtime.source_fit import fit_text, table2_fits
-
-        fits = table2_fits(gm)
-        rep = rep | {"table2_fit": [f.to_dict() for f in fits]}
-        text += "\n" + fit_text(fits)
-    _emit(args, rep, text)
+    data, text = check_report(load_generated(args.model, args.generated), fit=args.fit)
+    _emit(args, data, text)
     return 0
 
 

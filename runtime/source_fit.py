@@ -258,3 +258,42 @@ def fit_text(fits: list[FitResult]) -> str:
         L.append("    at lower bound: " + (", ".join(f.at_lower) or "none") + "; at upper bound: " + (", ".join(f.at_upper) or "none"))
         L.append("    values: " + ", ".join(f"{k} {v:.4g}{_unit_suffix(f.case.units.get(k, ''))}" for k, v in f.parameters.items()))
     return "\n".join(L)
+
+
+def check_report(gm: GeneratedModel, fit: bool = False) -> tuple[dict, str]:
+    """The cross-check of a generated model against the source, as ``geardyn check`` prints it.
+
+    Parameters
+    ----------
+    gm : GeneratedModel
+    fit : bool
+        Also fit the six natural frequencies to Table 2 (:func:`table2_fits`): the source's train only.
+
+    Returns
+    -------
+    (dict, str)
+        The source's train: the generated ``crosscheck.json`` (with ``table2_fit`` when `fit`) and its text;
+        another model: ``{"model", "newton_equals_lagrange"}`` and a sentence saying no cross-check applies.
+
+    Raises
+    ------
+    ModelError
+        `fit` for a model that is not the source's train.
+    """
+    cc = gm.directory / "crosscheck.json"
+    rep = json.loads(cc.read_text()) if cc.is_file() else None
+    if rep is None and fit:
+        raise ModelError([Problem("--fit", gm.train.name, "fits the source's Table 2, but this model is not the source's train",
+                                  "drop --fit, or use --model two_stage or two_stage_inline")], "command line")
+    if rep is None:
+        text = (f"model '{gm.train.name}' is not the source's train: no source cross-check applies. "
+                f"Newton = Lagrange: {gm.manifest['newton_equals_lagrange']}.")
+        return {"model": gm.train.name, "newton_equals_lagrange": gm.manifest["newton_equals_lagrange"]}, text
+    text = "\n".join([f"Cross-check of '{gm.train.name}' against the source ({gm.directory / 'crosscheck.md'}):",
+                      f"  Newton = Lagrange: {rep['newton_equals_lagrange']}"]
+                     + [f"  {i + 1}. {x}" for i, x in enumerate(rep["findings"])])
+    if fit:
+        fits = table2_fits(gm)
+        rep = rep | {"table2_fit": [f.to_dict() for f in fits]}
+        text += "\n" + fit_text(fits)
+    return rep, text
