@@ -19,6 +19,48 @@ from ...model import Gear, Material
 from .base import STIFFNESS_LAWS, LawNumbers, StiffnessLaw, Term
 
 
+def parse_pair_law_keys(v, table, where, pair, *, lowest_order, harmonics_text, harmonics_example):
+    """``material``, ``harmonics`` and ``phase`` of a law computed from the gear pair's geometry.
+
+    Each key is checked (all problems reported); returns ``(Material, harmonics, phase)``, or None
+    when a key is bad or there is no gear pair to compute from.
+    """
+    mat = v.ref(table.get("material"), f"{where}.material")
+    nh = table.get("harmonics")
+    ph = v.qty(table, "phase", "angle", where, positive=False)
+    ok = mat is not None  # missing or not a name: reported already
+    if pair is not None and mat is not None and mat not in pair.materials:
+        if mat not in v.raw_materials:  # a defined but invalid material is reported already
+            v.add(f"{where}.material", mat, "no such material",
+                  f"define [materials.{mat}]" + (f" or {_one_of(pair.materials, 'material')}" if pair.materials else ""))
+        ok = False
+    if isinstance(nh, bool) or not isinstance(nh, int) or not (lowest_order <= nh <= 20):
+        v.add(f"{where}.harmonics", nh, harmonics_text, harmonics_example)
+        ok = False
+    if not ok or ph is None or pair is None:
+        return None
+    return pair.materials[mat], nh, ph
+
+
+def same_tooth_form(v, where, pair, law, message) -> bool:
+    """Both gears of the pair have one basic rack (addendum and dedendum coefficients); else a problem."""
+    gp, gg = pair.pinion, pair.gear
+    if (gp.addendum_coefficient, gp.dedendum_coefficient) != (gg.addendum_coefficient, gg.dedendum_coefficient):
+        v.add(f"{where}.law", law, message, "give both gears the same tooth form, or use a tabulated law")
+        return False
+    return True
+
+
+def potential_energy_curve(law, label):
+    """The potential-energy mesh-stiffness curve of ``law``'s gears and material (its problems named
+    under the law's field) and the bores used."""
+    try:
+        return geometry_mesh_stiffness(law.pinion, law.gear, law.material, n_harmonics=law.n_harmonics)
+    except ModelError as exc:
+        raise ModelError([Problem(f"{law.where} ({label}): {pr.field}", pr.value, pr.message, pr.fix)
+                          for pr in exc.problems], law.source) from None
+
+
 @STIFFNESS_LAWS.register
 @dataclass(frozen=True)
 class Geometry(StiffnessLaw):
@@ -34,29 +76,14 @@ class Geometry(StiffnessLaw):
 
     @classmethod
     def parse(cls, v, table, where, pair, source):
-        mat = v.ref(table.get("material"), f"{where}.material")
-        nh = table.get("harmonics")
-        ph = v.qty(table, "phase", "angle", where, positive=False)
-        ok = True
-        materials = None if pair is None else pair.materials
-        if materials is not None and mat is not None and mat not in materials:
-            if mat not in v.raw_materials:  # a defined but invalid material is reported already
-                v.add(f"{where}.material", mat, "no such material",
-                      f"define [materials.{mat}]" + (f" or {_one_of(materials, 'material')}" if materials else ""))
-            ok = False
-        elif mat is None:  # missing or not a name: reported already
-            ok = False
-        if isinstance(nh, bool) or not isinstance(nh, int) or not (1 <= nh <= 20):
-            v.add(f"{where}.harmonics", nh, "must be an integer in [1, 20] (Fourier orders kept)", "e.g. harmonics = 8")
-            ok = False
-        if not ok or ph is None or pair is None:
+        got = parse_pair_law_keys(v, table, where, pair, lowest_order=1,
+                                  harmonics_text="must be an integer in [1, 20] (Fourier orders kept)",
+                                  harmonics_example="e.g. harmonics = 8")
+        if got is None or not same_tooth_form(v, where, pair, "geometry",
+                                              "the geometry law needs the same addendum and dedendum coefficients on both gears"):
             return None
-        gp, gg = pair.pinion, pair.gear
-        if (gp.addendum_coefficient, gp.dedendum_coefficient) != (gg.addendum_coefficient, gg.dedendum_coefficient):
-            v.add(f"{where}.law", "geometry", "the geometry law needs the same addendum and dedendum coefficients on both gears",
-                  "give both gears the same tooth form, or use a tabulated law")
-            return None
-        return cls(where, source, gp, gg, materials[mat], nh, ph)
+        mat, nh, ph = got
+        return cls(where, source, pair.pinion, pair.gear, mat, nh, ph)
 
     @property
     def gear_material(self) -> str:
@@ -66,11 +93,7 @@ class Geometry(StiffnessLaw):
         return tuple(Term(n, "cos") for n in range(1, self.n_harmonics + 1))
 
     def compute(self):
-        try:
-            r, bores = geometry_mesh_stiffness(self.pinion, self.gear, self.material, n_harmonics=self.n_harmonics)
-        except ModelError as exc:
-            raise ModelError([Problem(f"{self.where} (geometry): {pr.field}", pr.value, pr.message, pr.fix)
-                              for pr in exc.problems], self.source) from None
+        r, bores = potential_energy_curve(self, "geometry")
         mean, harm = fourier_fit(np.asarray(r.mesh_stiffness, float), self.n_harmonics, self.phase)
         return LawNumbers(mean, harm, {"potential_energy_mean_N_per_m": float(r.mean),
                                        "iso6336_c_gamma_alpha_N_per_m": float(r.iso.c_gamma_alpha_N_per_m),

@@ -28,13 +28,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import reproducible
-from ...checks import _one_of
-from ...errors import ModelError, Problem
 from ...fourier import fourier_fit
-from ...geometry_law import geometry_mesh_stiffness
 from ...mesh_stiffness import ISO6336_SHIFT_SUM_RANGE, iso6336_stiffness
 from ...model import Gear, Material
 from .base import STIFFNESS_LAWS, LawNumbers, StiffnessLaw, Term
+from .geometry import parse_pair_law_keys, potential_energy_curve, same_tooth_form
 
 STEEL_MODULUS_RANGE_PA = (190e9, 220e9)  # the steels ISO 6336-1 method B's coefficients were fitted to
 
@@ -55,34 +53,24 @@ class Iso6336(StiffnessLaw):
 
     @classmethod
     def parse(cls, v, table, where, pair, source):
-        mat = v.ref(table.get("material"), f"{where}.material")
-        nh = table.get("harmonics")
-        ph = v.qty(table, "phase", "angle", where, positive=False)
-        ok = mat is not None  # missing or not a name: reported already
-        if pair is not None and mat is not None and mat not in pair.materials:
-            if mat not in v.raw_materials:  # a defined but invalid material is reported already
-                v.add(f"{where}.material", mat, "no such material",
-                      f"define [materials.{mat}]" + (f" or {_one_of(pair.materials, 'material')}" if pair.materials else ""))
-            ok = False
-        if isinstance(nh, bool) or not isinstance(nh, int) or not (0 <= nh <= 20):
-            v.add(f"{where}.harmonics", nh, "must be an integer in [0, 20]: 0 keeps k constant at c_gamma_alpha, "
-                  "n >= 1 keeps n Fourier orders of the potential-energy shape", "e.g. harmonics = 0")
-            ok = False
-        if not ok or ph is None or pair is None:
+        got = parse_pair_law_keys(v, table, where, pair, lowest_order=0,
+                                  harmonics_text="must be an integer in [0, 20]: 0 keeps k constant at c_gamma_alpha, "
+                                  "n >= 1 keeps n Fourier orders of the potential-energy shape",
+                                  harmonics_example="e.g. harmonics = 0")
+        if got is None:
             return None
-        E = pair.materials[mat].youngs_modulus
+        mat, nh, ph = got
         lo, hi = STEEL_MODULUS_RANGE_PA
-        if not (lo <= E <= hi):
-            v.add(f"{where}.material", mat,
-                  f"Young's modulus {E / 1e9:.4g} GPa: ISO 6336-1 method B is for steel gear pairs (E = {lo / 1e9:g} .. "
-                  f"{hi / 1e9:g} GPa)", 'use law = "geometry" (the potential-energy method takes any E), or a steel material')
+        if not (lo <= mat.youngs_modulus <= hi):
+            v.add(f"{where}.material", mat.name,
+                  f"Young's modulus {mat.youngs_modulus / 1e9:.4g} GPa: ISO 6336-1 method B is for steel gear pairs "
+                  f"(E = {lo / 1e9:g} .. {hi / 1e9:g} GPa)",
+                  'use law = "geometry" (the potential-energy method takes any E), or a steel material')
             return None
-        gp, gg = pair.pinion, pair.gear
-        if (gp.addendum_coefficient, gp.dedendum_coefficient) != (gg.addendum_coefficient, gg.dedendum_coefficient):
-            v.add(f"{where}.law", "iso6336", "ISO 6336-1's C_B takes one basic rack: the law needs the same addendum and "
-                  "dedendum coefficients on both gears", "give both gears the same tooth form, or use a tabulated law")
+        if not same_tooth_form(v, where, pair, "iso6336", "ISO 6336-1's C_B takes one basic rack: the law needs the same "
+                               "addendum and dedendum coefficients on both gears"):
             return None
-        return cls(where, source, gp, gg, pair.materials[mat], pair.contact_ratio, nh, ph)
+        return cls(where, source, pair.pinion, pair.gear, mat, pair.contact_ratio, nh, ph)
 
     @property
     def gear_material(self) -> str:
@@ -110,11 +98,7 @@ class Iso6336(StiffnessLaw):
                 "notes": list(iso.notes)}
         if self.n_harmonics == 0:
             return LawNumbers(c_ga, (), info)
-        try:
-            r, _ = geometry_mesh_stiffness(self.pinion, self.gear, self.material, n_harmonics=self.n_harmonics)
-        except ModelError as exc:
-            raise ModelError([Problem(f"{self.where} (iso6336 shape): {pr.field}", pr.value, pr.message, pr.fix)
-                              for pr in exc.problems], self.source) from None
+        r, _ = potential_energy_curve(self, "iso6336 shape")
         k = np.asarray(r.mesh_stiffness, float)
         mean, harm = fourier_fit(k * (c_ga / float(np.mean(k))), self.n_harmonics, self.phase)
         info["potential_energy_mean_N_per_m"] = float(r.mean)
